@@ -1,0 +1,14 @@
+"""rfseek: find a Rayleigh-fading radio source with an indoor UAV.
+
+The physics lives in pure, compiled functions (``rfseek.radio``, ``rfseek.world``,
+``rfseek.engine``); the command line, plots and environments are thin faces on them.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("rfseek")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0"
+
+__all__ = ["__version__"]

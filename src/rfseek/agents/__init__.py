@@ -1,0 +1,38 @@
+"""Navigators: the paper's tabular learners, their baselines, and the registry by name."""
+
+from __future__ import annotations
+
+from rfseek.errors import ConfigError
+
+from .tabular import N_ACTIONS, TABLE1_EDGES_DBM, TabularAgent
+
+AGENTS: dict[str, TabularAgent] = {
+    "q-varying": TabularAgent(learning_rate="varying"),
+    "q-fixed": TabularAgent(learning_rate="fixed", alpha=0.5),
+    "single-state": TabularAgent(states="single", learning_rate="varying"),
+    "random-walk": TabularAgent(kind="random-walk"),
+}
+
+
+def agent_names() -> tuple[str, ...]:
+    """Names of the built-in navigators."""
+    return tuple(AGENTS)
+
+
+def make_agent(name: str, **overrides: object) -> TabularAgent:
+    """A built-in navigator by name, with parameters overridden (e.g. ``alpha=1.0``)."""
+    import dataclasses
+    import difflib
+
+    if name not in AGENTS:
+        close = difflib.get_close_matches(name, AGENTS, n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"unknown agent {name!r}; choose from {', '.join(AGENTS)}.{hint}")
+    try:
+        return dataclasses.replace(AGENTS[name], **overrides)  # type: ignore[arg-type]
+    except TypeError as exc:
+        fields = ", ".join(f.name for f in dataclasses.fields(TabularAgent))
+        raise ConfigError(f"bad parameter for agent {name!r}: {exc}; valid: {fields}") from exc
+
+
+__all__ = ["AGENTS", "N_ACTIONS", "TABLE1_EDGES_DBM", "TabularAgent", "agent_names", "make_agent"]

@@ -1,0 +1,188 @@
+"""Batches of independent episodes on all cores, reproducible episode by episode.
+
+Episode ``i`` of a batch with root seed ``seed`` draws everything (its fading field first,
+then every agent and obstacle draw) from ``Generator(PCG64(SeedSequence(seed,
+spawn_key=(*stream, i))))`` — exactly the i-th child of ``SeedSequence(seed).spawn(...)`` —
+so its result does not depend on the batch size, the worker count or the order of work.
+The compiled episode releases the GIL, so plain threads run episodes in parallel.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from rfseek.errors import ConfigError
+
+from .kernel import LOG_COLUMNS, run_episode
+from .spec import EpisodeSpec
+
+RESULT_COLUMNS = (
+    "episode",
+    "time_s",
+    "success",
+    "epochs",
+    "metres_flown",
+    "redraws",
+    "final_distance_m",
+    "oracle_time_s",
+    "time_ratio",
+)
+
+
+def episode_rng(seed: int, index: int, stream: Sequence[int] = ()) -> np.random.Generator:
+    """The generator of episode ``index`` under root ``seed`` (and an optional sub-stream)."""
+    ss = np.random.SeedSequence(seed, spawn_key=(*stream, index))
+    return np.random.Generator(np.random.PCG64(ss))
+
+
+@dataclass(frozen=True)
+class EpisodeTrace:
+    """What one logged episode did, epoch by epoch (for plots, logs and the env tests).
+
+    Attributes:
+        log: (epochs, len(LOG_COLUMNS)) one row per epoch, columns ``LOG_COLUMNS``.
+        samples_dbm: (epochs·n,) every RSS sample.
+        q: (n_states, 8) the final Q-table.
+    """
+
+    log: npt.NDArray[np.float64]
+    samples_dbm: npt.NDArray[np.float64]
+    q: npt.NDArray[np.float64]
+
+    def column(self, name: str) -> npt.NDArray[np.float64]:
+        """One log column by name."""
+        return self.log[:, LOG_COLUMNS.index(name)]
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per-episode outcomes of a batch (arrays of shape (n_episodes,) unless stated)."""
+
+    episode: npt.NDArray[np.int64]
+    time_s: npt.NDArray[np.float64]  # flight time at success, or T_max when truncated
+    success: npt.NDArray[np.bool_]  # terminated at the source (False = truncated, censored)
+    epochs: npt.NDArray[np.int64]
+    metres_flown: npt.NDArray[np.float64]
+    redraws: npt.NDArray[np.int64]
+    final_distance_m: npt.NDArray[np.float64]
+    q_tables: npt.NDArray[np.float64]  # (n_episodes, n_states, 8)
+    oracle_time_s: float
+
+    @property
+    def n(self) -> int:
+        """Number of episodes."""
+        return int(self.episode.shape[0])
+
+    @property
+    def time_ratio(self) -> npt.NDArray[np.float64]:
+        """Convergence time over the oracle's time (NaN where truncated)."""
+        return np.where(self.success, self.time_s / self.oracle_time_s, np.nan)
+
+    def rows(self) -> list[dict[str, float | int | bool]]:
+        """One dict per episode with the ``RESULT_COLUMNS``."""
+        ratio = self.time_ratio
+        return [
+            {
+                "episode": int(self.episode[i]),
+                "time_s": float(self.time_s[i]),
+                "success": bool(self.success[i]),
+                "epochs": int(self.epochs[i]),
+                "metres_flown": float(self.metres_flown[i]),
+                "redraws": int(self.redraws[i]),
+                "final_distance_m": float(self.final_distance_m[i]),
+                "oracle_time_s": float(self.oracle_time_s),
+                "time_ratio": float(ratio[i]),
+            }
+            for i in range(self.n)
+        ]
+
+
+def run_one(
+    spec: EpisodeSpec, seed: int, index: int = 0, *, stream: Sequence[int] = ()
+) -> tuple[tuple[float, bool, int, float, int, float], EpisodeTrace]:
+    """Run a single episode with its full trace (a batch of one, plus the log)."""
+    params = spec.kernel_params()
+    rng = episode_rng(seed, index, stream)
+    table = spec.channel.fading.draw(rng).table
+    q = np.zeros((spec.agent.n_states, 8))
+    log = np.full((spec.max_epochs + 1, len(LOG_COLUMNS)), np.nan)
+    samples = np.full((spec.max_epochs + 1) * spec.n_samples, np.nan)
+    out = run_episode(params, table, rng, q, log, samples)
+    epochs = int(out[2])
+    trace = EpisodeTrace(log=log[:epochs], samples_dbm=samples[: epochs * spec.n_samples], q=q)
+    return out, trace
+
+
+def default_workers() -> int:
+    """All the cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def run_batch(
+    spec: EpisodeSpec,
+    n_episodes: int,
+    seed: int,
+    *,
+    first_episode: int = 0,
+    stream: Sequence[int] = (),
+    workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> BatchResult:
+    """Run episodes ``first_episode .. first_episode + n_episodes − 1`` of a cell.
+
+    ``workers`` threads (default: all cores) share the work; ``progress`` is called with the
+    number of episodes just finished. Memory does not grow with episode length.
+    """
+    if n_episodes < 0 or int(n_episodes) != n_episodes:
+        raise ConfigError(f"n_episodes must be a non-negative integer, got {n_episodes!r}")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers!r}")
+    params = spec.kernel_params()
+    n_workers = min(workers or default_workers(), max(1, n_episodes))
+    n_states = spec.agent.n_states
+    time_s = np.empty(n_episodes)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    epochs = np.zeros(n_episodes, dtype=np.int64)
+    metres = np.empty(n_episodes)
+    redraws = np.zeros(n_episodes, dtype=np.int64)
+    final = np.empty(n_episodes)
+    q_tables = np.zeros((n_episodes, n_states, 8))
+    empty_log = np.empty((0, len(LOG_COLUMNS)))
+    empty_samples = np.empty(0)
+
+    def work(k: int) -> int:
+        rng = episode_rng(seed, first_episode + k, stream)
+        table = spec.channel.fading.draw(rng).table
+        out = run_episode(params, table, rng, q_tables[k], empty_log, empty_samples)
+        time_s[k], success[k], epochs[k], metres[k], redraws[k], final[k] = out
+        if progress is not None:
+            progress(1)
+        return k
+
+    if n_workers == 1:
+        for k in range(n_episodes):
+            work(k)
+    else:
+        with ThreadPoolExecutor(max_workers=n_workers) as pool:
+            for _ in pool.map(work, range(n_episodes)):
+                pass
+    return BatchResult(
+        episode=np.arange(first_episode, first_episode + n_episodes, dtype=np.int64),
+        time_s=time_s,
+        success=success,
+        epochs=epochs,
+        metres_flown=metres,
+        redraws=redraws,
+        final_distance_m=final,
+        q_tables=q_tables,
+        oracle_time_s=spec.oracle_time_s,
+    )

@@ -1,0 +1,265 @@
+"""The one epoch kernel and the episode loop (MODEL.md §3–§5), compiled with numba.
+
+One decision epoch: the learner picks a heading; the whole segment of length v·T_S is checked
+against the floor plan; a blocked heading is re-drawn among those not yet tried (or, with the
+``stop`` rule, flown up to the wall); the UAV flies, samples the RSS n times and averages it.
+``epoch`` is that physics, written once: the batch engine's ``run_episode`` loops over it,
+and the Gymnasium environment calls it step by step.
+
+With ``NUMBA_DISABLE_JIT=1`` all of this runs as plain Python on the same Generator draws:
+the readable reference.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+
+from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
+from rfseek.radio.sensing import sense_window
+from rfseek.world.geometry import free_distance, segment_blocked
+
+N_HEADINGS = 8
+_DIAG = math.sqrt(0.5)
+# Unit vectors of the eight headings a·45° counter-clockwise from east (exact on the axes).
+HEADING_UX = np.array([1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG, 0.0, _DIAG])
+HEADING_UY = np.array([0.0, _DIAG, 1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG])
+ALL_TRIED = (1 << N_HEADINGS) - 1
+TIME_EPS_S = 1e-9
+
+SUCCESS_STATE = 0  # the paper's rule: s = 1 after an epoch
+SUCCESS_RADIUS = 1  # within r_v of the source at any sample
+
+# Columns of the optional per-epoch log (rows = epochs).
+LOG_COLUMNS = (
+    "time_s",
+    "x_m",
+    "y_m",
+    "heading_chosen",
+    "heading_flown",
+    "redraws",
+    "flown_m",
+    "rss_avg_dbm",
+    "state",
+    "reward_db",
+    "alpha",
+)
+
+
+class EpisodeParams(NamedTuple):
+    """Everything the kernel needs about one episode, in plain numbers and arrays."""
+
+    walls: npt.NDArray[np.bool_]  # (ny, nx), True = wall, row 0 = south edge
+    cell_m: float
+    start_x_m: float
+    start_y_m: float
+    source_x_m: float
+    source_y_m: float
+    pathloss_lines: npt.NDArray[np.float64]  # PathLoss.lines
+    p_tx_dbm: float
+    generator: int  # FadingField.generator_code
+    iid_sigma: float
+    temporal: bool
+    linear_average: bool
+    n_samples: int  # per window
+    speed_mps: float
+    window_s: float
+    stop_rule: bool  # False: the paper's re-draw rule; True: fly up to the first wall
+    stop_margin_m: float
+    agent_kind: int
+    n_states: int  # rows of Q: 10 (Table 1) or 1 (single state)
+    epsilon: float
+    gamma: float
+    alpha_by_state: npt.NDArray[np.float64]  # (10,) α for the new Table 1 state
+    state_edges_dbm: npt.NDArray[np.float64]  # (9,)
+    success_rule: int
+    success_radius_m: float
+    t_max_s: float
+
+
+@nb.njit(cache=True, nogil=True)
+def resolve_heading(
+    p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
+) -> tuple[int, float, int]:
+    """Apply the obstacle rule to a chosen heading: (heading flown, metres flown, re-draws)."""
+    length = p.speed_mps * p.window_s
+    if p.stop_rule:
+        reach = free_distance(
+            p.walls, p.cell_m, x, y, HEADING_UX[chosen], HEADING_UY[chosen],
+            length + p.stop_margin_m,
+        )  # fmt: skip
+        return chosen, max(0.0, min(length, reach - p.stop_margin_m)), 0
+    a = chosen
+    tried = 0
+    redraws = 0
+    while True:
+        x1 = x + length * HEADING_UX[a]
+        y1 = y + length * HEADING_UY[a]
+        if not segment_blocked(p.walls, p.cell_m, x, y, x1, y1):
+            return a, length, redraws
+        tried |= 1 << a
+        if tried == ALL_TRIED:
+            break
+        # A uniformly random heading among those not yet tried.
+        left = 0
+        for b in range(N_HEADINGS):
+            if not (tried >> b) & 1:
+                left += 1
+        pick = rng.integers(0, left)
+        for b in range(N_HEADINGS):
+            if not (tried >> b) & 1:
+                if pick == 0:
+                    a = b
+                    break
+                pick -= 1
+        redraws += 1
+    # All eight blocked: fly the first chosen heading up to the wall, a margin short of it.
+    reach = free_distance(
+        p.walls, p.cell_m, x, y, HEADING_UX[chosen], HEADING_UY[chosen],
+        length + p.stop_margin_m,
+    )  # fmt: skip
+    return chosen, max(0.0, min(length, reach - p.stop_margin_m)), redraws
+
+
+@nb.njit(cache=True, nogil=True)
+def epoch(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    scratch: npt.NDArray[np.float64],
+    x: float,
+    y: float,
+    t_s: float,
+    chosen: int,
+    samples_out: npt.NDArray[np.float64],
+) -> tuple[float, float, int, float, int, float, float]:
+    """One decision epoch from (x, y) at time t_s with the chosen heading.
+
+    ``scratch`` is (4, M) work space for the phasors. Returns (x', y', heading flown,
+    metres flown, re-draws, window-averaged RSS [dBm], smallest squared sample distance to
+    the source [m²]). The epoch always lasts ``p.window_s``.
+    """
+    a, flown, redraws = resolve_heading(p, x, y, chosen, rng)
+    ux = HEADING_UX[a]
+    uy = HEADING_UY[a]
+    mean = sense_window(
+        p.pathloss_lines, p.p_tx_dbm, p.generator, p.iid_sigma, p.temporal, table, rng,
+        scratch[0], scratch[1], scratch[2], scratch[3], p.source_x_m, p.source_y_m,
+        x, y, t_s, ux, uy, flown, p.speed_mps, p.window_s, p.n_samples, p.linear_average,
+        samples_out,
+    )  # fmt: skip
+    # Closest sample to the source (samples at min(i·step, flown) along the heading).
+    step = p.speed_mps * p.window_s / p.n_samples
+    min_d2 = math.inf
+    for i in range(1, p.n_samples + 1):
+        along = min(i * step, flown)
+        dx = x + along * ux - p.source_x_m
+        dy = y + along * uy - p.source_y_m
+        min_d2 = min(min_d2, dx * dx + dy * dy)
+    return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
+
+
+@nb.njit(cache=True, nogil=True)
+def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
+    """Termination (success): s = 1 (paper) or a sample within r_v of the source."""
+    if p.success_rule == SUCCESS_STATE:
+        return state == 0
+    return min_d2 <= p.success_radius_m * p.success_radius_m
+
+
+@nb.njit(cache=True, nogil=True)
+def _log_epoch(
+    log: npt.NDArray[np.float64],
+    k: int,
+    t: float,
+    x: float,
+    y: float,
+    chosen: int,
+    flown_heading: int,
+    redraws: int,
+    flown: float,
+    mean: float,
+    state: int,
+    reward: float,
+    alpha: float,
+) -> None:
+    if k < log.shape[0]:
+        row = log[k]
+        row[0] = t
+        row[1] = x
+        row[2] = y
+        row[3] = chosen
+        row[4] = flown_heading
+        row[5] = redraws
+        row[6] = flown
+        row[7] = mean
+        row[8] = state + 1
+        row[9] = reward
+        row[10] = alpha
+
+
+@nb.njit(cache=True, nogil=True)
+def run_episode(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    q: npt.NDArray[np.float64],
+    log: npt.NDArray[np.float64],
+    samples_out: npt.NDArray[np.float64],
+) -> tuple[float, bool, int, float, int, float]:
+    """One episode, from the random first epoch to success or T_max (Algorithm 1).
+
+    ``q`` (n_states, 8) is learned in place. ``log`` (epochs, len(LOG_COLUMNS)) and
+    ``samples_out`` (epochs·n,) are filled while they have room (pass empty arrays to keep
+    nothing). Returns (flight time [s], terminated, epochs, metres flown, re-draws, final
+    distance to the source [m]); not terminated means truncated at T_max.
+    """
+    n = p.n_samples
+    scratch = np.empty((4, table.shape[1]))
+    x = p.start_x_m
+    y = p.start_y_m
+    # First epoch: a random heading (through the obstacle rule) gives the first P̄ and s.
+    first = int(rng.integers(0, N_HEADINGS))
+    x, y, a, flown, redraws, mean, min_d2 = epoch(
+        p, table, rng, scratch, x, y, 0.0, first, samples_out[0:n]
+    )
+    t = p.window_s
+    epochs = 1
+    metres = flown
+    total_redraws = redraws
+    s = rss_state(mean, p.state_edges_dbm)
+    terminated = reached_source(p, s, min_d2)
+    _log_epoch(log, 0, t, x, y, first, a, redraws, flown, mean, s, 0.0, 0.0)
+    while not terminated and t < p.t_max_s - TIME_EPS_S:
+        row = s if p.n_states > 1 else 0
+        if p.agent_kind == KIND_Q:
+            chosen = epsilon_greedy(q[row], p.epsilon, rng)
+        else:
+            chosen = int(rng.integers(0, N_HEADINGS))
+        offset = epochs * n
+        x, y, a, flown, redraws, mean_next, min_d2 = epoch(
+            p, table, rng, scratch, x, y, t, chosen, samples_out[offset : offset + n]
+        )
+        t += p.window_s
+        s_next = rss_state(mean_next, p.state_edges_dbm)
+        reward = mean_next - mean
+        terminated = reached_source(p, s_next, min_d2)
+        alpha = p.alpha_by_state[s_next]
+        if p.agent_kind == KIND_Q:
+            row_next = s_next if p.n_states > 1 else 0
+            # Truncation is not termination: the update still bootstraps at T_max.
+            q_update(q, row, a, reward, row_next, alpha, p.gamma, terminated)
+        _log_epoch(
+            log, epochs, t, x, y, chosen, a, redraws, flown, mean_next, s_next, reward, alpha
+        )
+        epochs += 1
+        metres += flown
+        total_redraws += redraws
+        s = s_next
+        mean = mean_next
+    final = math.hypot(x - p.source_x_m, y - p.source_y_m)
+    return t, terminated, epochs, metres, total_redraws, final

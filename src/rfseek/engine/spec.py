@@ -1,0 +1,127 @@
+"""The episode specification: a frozen, validated record of one Monte Carlo cell."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from rfseek.agents import TabularAgent
+from rfseek.errors import ConfigError, check_choice, check_positive
+from rfseek.radio import Channel
+from rfseek.world import FloorPlan, shortest_flight
+
+from .kernel import SUCCESS_RADIUS, SUCCESS_STATE, EpisodeParams
+
+OBSTACLE_RULES = ("redraw", "stop")
+SUCCESS_RULES = ("state", "radius")
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One navigator flying one map at one speed and window (MODEL.md §3–§5).
+
+    Args:
+        plan: the floor plan (start and source included).
+        agent: the navigator's parameters.
+        channel: the radio channel and how it is sampled.
+        speed_mps: UAV speed v [m/s].
+        window_s: averaging window T_S = one decision epoch [s].
+        obstacle_rule: ``redraw`` (the paper: a blocked heading is re-drawn among the untried;
+            all eight blocked → fly the first up to the wall) or ``stop`` (always fly the
+            chosen heading, stopping short of the first wall).
+        stop_margin_m: how far short of a wall the UAV stops [m].
+        success: ``state`` (the paper: s = 1 after an epoch) or ``radius`` (a sample within
+            ``success_radius_m`` of the source).
+        success_radius_m: r_v [m]; also the radius of the oracle's goal disc.
+        t_max_s: flight-time limit T_max; reaching it truncates the episode [s] (*assumed*).
+    """
+
+    plan: FloorPlan
+    agent: TabularAgent = field(default_factory=TabularAgent)
+    channel: Channel = field(default_factory=Channel)
+    speed_mps: float = 1.0
+    window_s: float = 1.0
+    obstacle_rule: str = "redraw"
+    stop_margin_m: float = 0.05
+    success: str = "state"
+    success_radius_m: float = 5.0
+    t_max_s: float = 3600.0
+
+    def __post_init__(self) -> None:
+        check_positive("speed_mps", self.speed_mps, "m/s")
+        check_positive("window_s", self.window_s, "s")
+        check_choice("obstacle_rule", self.obstacle_rule, OBSTACLE_RULES)
+        check_positive("stop_margin_m", self.stop_margin_m, "m")
+        check_choice("success", self.success, SUCCESS_RULES)
+        check_positive("success_radius_m", self.success_radius_m, "m")
+        check_positive("t_max_s", self.t_max_s, "s")
+        if self.window_s > self.t_max_s:
+            raise ConfigError(
+                f"window_s ({self.window_s} s) is longer than t_max_s ({self.t_max_s} s): "
+                "no decision could be made; shorten the window or raise t_max_s"
+            )
+        if self.stop_margin_m >= 0.5 * self.plan.cell_m:
+            raise ConfigError(
+                f"stop_margin_m ({self.stop_margin_m} m) must be below half a cell "
+                f"({0.5 * self.plan.cell_m} m)"
+            )
+
+    @property
+    def step_m(self) -> float:
+        """Length of one full epoch's flight v·T_S [m]."""
+        return self.speed_mps * self.window_s
+
+    @property
+    def n_samples(self) -> int:
+        """RSS samples per window."""
+        return self.channel.samples_per_window(self.window_s)
+
+    @property
+    def max_epochs(self) -> int:
+        """Epochs until T_max."""
+        return math.ceil(self.t_max_s / self.window_s - 1e-9)
+
+    @cached_property
+    def oracle_length_m(self) -> float:
+        """Shortest feasible flight from the start to within r_v of the source [m]."""
+        return float(shortest_flight(self.plan, goal_radius_m=self.success_radius_m).length_m)
+
+    @property
+    def oracle_time_s(self) -> float:
+        """The oracle's flight time at this speed: the lower bound on convergence time [s]."""
+        return self.oracle_length_m / self.speed_mps
+
+    def kernel_params(self) -> EpisodeParams:
+        """The record in the plain numbers and arrays the compiled kernel takes."""
+        ch, ag, fd = self.channel, self.agent, self.channel.fading
+        return EpisodeParams(
+            walls=np.ascontiguousarray(self.plan.walls, dtype=np.bool_),
+            cell_m=float(self.plan.cell_m),
+            start_x_m=float(self.plan.start_m[0]),
+            start_y_m=float(self.plan.start_m[1]),
+            source_x_m=float(self.plan.source_m[0]),
+            source_y_m=float(self.plan.source_m[1]),
+            pathloss_lines=ch.pathloss.lines,
+            p_tx_dbm=float(ch.p_tx_dbm),
+            generator={"none": 0, "sos": 1, "iid": 2}[fd.generator],
+            iid_sigma=math.sqrt(0.5 / (fd.k_factor + 1.0)) if fd.generator == "iid" else 0.0,
+            temporal=fd.domain == "temporal",
+            linear_average=ch.average == "linear",
+            n_samples=int(self.n_samples),
+            speed_mps=float(self.speed_mps),
+            window_s=float(self.window_s),
+            stop_rule=self.obstacle_rule == "stop",
+            stop_margin_m=float(self.stop_margin_m),
+            agent_kind=ag.kind_code,
+            n_states=ag.n_states,
+            epsilon=float(ag.epsilon),
+            gamma=float(ag.gamma),
+            alpha_by_state=ag.alpha_by_state,
+            state_edges_dbm=ag.edges,
+            success_rule=SUCCESS_STATE if self.success == "state" else SUCCESS_RADIUS,
+            success_radius_m=float(self.success_radius_m),
+            t_max_s=float(self.t_max_s),
+        )

@@ -1,0 +1,115 @@
+"""Honest statistics of a batch: censored episodes are neither dropped silently nor finished.
+
+An episode truncated at T_max is *censored*: its convergence time is only known to exceed
+T_max. The summary therefore reports the success rate (Wilson 95 % interval) beside every
+time, the mean over successful episodes (Student-t 95 % interval, conditional on success),
+and the median over all episodes with truncated ones ranked last (exact under censoring at a
+fixed T_max), with a distribution-free order-statistic 95 % interval; a median or bound that
+falls among censored episodes is reported as infinite (read: "> T_max").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy import stats
+
+from .batch import BatchResult
+
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Summary of one cell (times in seconds; ``inf`` means beyond T_max)."""
+
+    n: int
+    successes: int
+    success_rate: float
+    success_ci_low: float
+    success_ci_high: float
+    mean_time_s: float  # over successful episodes (NaN if none)
+    mean_time_ci_low_s: float
+    mean_time_ci_high_s: float
+    median_time_s: float  # over all episodes, truncated ranked last
+    median_time_ci_low_s: float
+    median_time_ci_high_s: float
+    oracle_time_s: float
+    mean_ratio: float  # mean over successful episodes of time / oracle time
+    median_ratio: float
+    mean_metres_flown: float
+    mean_redraws: float
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Field name → value."""
+        return asdict(self)
+
+
+def wilson_interval(successes: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial proportion."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    denom = 1.0 + Z95**2 / n
+    centre = (p + Z95**2 / (2 * n)) / denom
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_interval(values: npt.NDArray[np.float64]) -> tuple[float, float, float]:
+    """Mean and Student-t 95 % interval (NaN bounds for fewer than two values)."""
+    k = values.shape[0]
+    if k == 0:
+        return (math.nan, math.nan, math.nan)
+    mean = float(values.mean())
+    if k < 2:
+        return (mean, math.nan, math.nan)
+    half = float(stats.t.ppf(0.975, k - 1)) * float(values.std(ddof=1)) / math.sqrt(k)
+    return (mean, mean - half, mean + half)
+
+
+def censored_median(times: npt.NDArray[np.float64]) -> tuple[float, float, float]:
+    """Median and order-statistic 95 % interval; censored values must be ``inf``."""
+    n = times.shape[0]
+    if n == 0:
+        return (math.nan, math.nan, math.nan)
+    ordered = np.sort(times)
+    median = float(np.median(ordered)) if n % 2 or math.isfinite(ordered[n // 2]) else math.inf
+    # Ranks (1-based) l and u with P(X_(l) <= median <= X_(u)) >= 0.95 for Binomial(n, ½).
+    lo = int(stats.binom.ppf(0.025, n, 0.5))
+    hi = n - lo + 1
+    low = float(ordered[lo - 1]) if lo >= 1 else -math.inf
+    high = float(ordered[hi - 1]) if hi <= n else math.inf
+    return (median, low, high)
+
+
+def summarize(result: BatchResult) -> Summary:
+    """The summary statistics of a batch."""
+    ok = result.success
+    k = int(ok.sum())
+    lo, hi = wilson_interval(k, result.n)
+    mean, mlo, mhi = mean_interval(result.time_s[ok])
+    censored = np.where(ok, result.time_s, math.inf)
+    med, medlo, medhi = censored_median(censored)
+    ratios = result.time_s[ok] / result.oracle_time_s
+    return Summary(
+        n=result.n,
+        successes=k,
+        success_rate=k / result.n if result.n else math.nan,
+        success_ci_low=lo,
+        success_ci_high=hi,
+        mean_time_s=mean,
+        mean_time_ci_low_s=mlo,
+        mean_time_ci_high_s=mhi,
+        median_time_s=med,
+        median_time_ci_low_s=medlo,
+        median_time_ci_high_s=medhi,
+        oracle_time_s=result.oracle_time_s,
+        mean_ratio=float(ratios.mean()) if k else math.nan,
+        median_ratio=float(np.median(ratios)) if k else math.nan,
+        mean_metres_flown=float(result.metres_flown.mean()) if result.n else math.nan,
+        mean_redraws=float(result.redraws.mean()) if result.n else math.nan,
+    )

@@ -1,0 +1,52 @@
+"""Exceptions that carry a message a user can act on (what is wrong, and the fix)."""
+
+from __future__ import annotations
+
+import math
+
+
+class RfseekError(Exception):
+    """Base class: the CLI prints these as a one-line error, without a traceback."""
+
+
+class ConfigError(RfseekError, ValueError):
+    """A parameter is out of range, not finite, or inconsistent with another."""
+
+
+class MapError(RfseekError, ValueError):
+    """A floor plan is malformed: names the file, the line and column (or pixel) and the fix."""
+
+
+def check_finite(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` as float, or raise ConfigError if it is NaN or infinite."""
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"{name} must be a finite number{_unit(unit)}, got {value!r}")
+    return v
+
+
+def check_positive(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` as float, or raise ConfigError unless it is finite and > 0."""
+    v = check_finite(name, value, unit)
+    if v <= 0.0:
+        raise ConfigError(f"{name} must be > 0{_unit(unit)}, got {value!r}")
+    return v
+
+
+def check_nonnegative(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` as float, or raise ConfigError unless it is finite and >= 0."""
+    v = check_finite(name, value, unit)
+    if v < 0.0:
+        raise ConfigError(f"{name} must be >= 0{_unit(unit)}, got {value!r}")
+    return v
+
+
+def check_choice(name: str, value: str, choices: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise ConfigError listing them."""
+    if value not in choices:
+        raise ConfigError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
+    return value
+
+
+def _unit(unit: str) -> str:
+    return f" [{unit}]" if unit else ""

@@ -1,0 +1,30 @@
+"""The radio channel: path loss, small-scale fading and what the UAV senses."""
+
+from .fading import FADING_DOMAINS, FADING_GENERATORS, Fading, FadingField
+from .pathloss import PATHLOSS_MODELS, SPEED_OF_LIGHT_MPS, PathLoss
+from .sensing import (
+    AVERAGING,
+    Channel,
+    WindowReading,
+    average_window,
+    rss_direct,
+    sense_window,
+    window_rss,
+)
+
+__all__ = [
+    "AVERAGING",
+    "FADING_DOMAINS",
+    "FADING_GENERATORS",
+    "PATHLOSS_MODELS",
+    "SPEED_OF_LIGHT_MPS",
+    "Channel",
+    "Fading",
+    "FadingField",
+    "PathLoss",
+    "WindowReading",
+    "average_window",
+    "rss_direct",
+    "sense_window",
+    "window_rss",
+]

@@ -1,0 +1,250 @@
+"""Small-scale fading h (unit mean power): the Xiao–Zheng–Beaulieu sum of sinusoids.
+
+Xiao, Zheng & Beaulieu (2006), "Novel sum-of-sinusoids simulation models for Rayleigh and
+Rician fading channels", IEEE Trans. Wireless Commun. 5(12). The statistical model
+
+    h = N^-½ Σ_n exp(j(θ_n + φ_n)),   α_n = (2πn + u_n) / N,   u_n, φ_n ~ U[−π, π)
+
+has E|h|² = 1, Gaussian quadratures as N grows, and autocorrelation J0 along a straight line.
+Two domains (MODEL.md §2):
+
+- ``spatial`` (default): θ_n = k·(x·cos α_n + y·sin α_n), k = 2π/λ: a field over the floor; the
+  same spot gives the same fade; along a straight flight at speed v it is J0(2π f_d τ),
+  f_d = v/λ.
+- ``temporal`` (the paper's wording): θ_n = 2π f_d t cos α_n, f_d = v·f_c/c.
+
+Both are phases linear in an *effective coordinate* (x, y): the position in ``spatial``, and
+(v·t, 0) in ``temporal``. The kernels therefore see one thing: a table of plane waves
+``[amplitude, k·cos α, k·sin α, phase]`` evaluated at effective points.
+
+Options: Rician fading with K-factor (one more plane wave of power K/(K+1), random phase,
+given arrival angle) and ``iid`` (independent complex Gaussian per sample, for f_d·T ≫ 1), and
+``none`` (|h|² = 1, path loss only).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+
+from rfseek.errors import ConfigError, check_choice, check_finite, check_nonnegative
+from rfseek.errors import check_positive as _check_positive
+
+from .pathloss import SPEED_OF_LIGHT_MPS
+
+FADING_GENERATORS = ("sos", "iid", "none")
+FADING_DOMAINS = ("spatial", "temporal")
+GENERATOR_CODES = {"none": 0, "sos": 1, "iid": 2}
+MIN_SINUSOIDS = 8
+RECOMMENDED_MIN_SINUSOIDS = 20
+
+# Rows of a plane-wave table (shape (4, M)).
+AMP, KX, KY, PHASE = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class Fading:
+    """How the small-scale fading is generated.
+
+    Args:
+        generator: ``sos`` (sum of sinusoids), ``iid`` (independent per sample) or ``none``.
+        domain: ``spatial`` (field over the floor) or ``temporal`` (Doppler over time).
+        n_sinusoids: N, the number of sinusoids of ``sos`` (≥ 8; < 20 warns).
+        k_factor: Rician K = LOS power / diffuse power [-]; 0 is Rayleigh.
+        los_angle_rad: arrival angle of the LOS wave against the x axis [rad].
+        carrier_hz: carrier frequency f_c [Hz].
+    """
+
+    generator: str = "sos"
+    domain: str = "spatial"
+    n_sinusoids: int = 32
+    k_factor: float = 0.0
+    los_angle_rad: float = 0.0
+    carrier_hz: float = 2.4e9
+
+    def __post_init__(self) -> None:
+        check_choice("fading generator", self.generator, FADING_GENERATORS)
+        check_choice("fading domain", self.domain, FADING_DOMAINS)
+        n = self.n_sinusoids
+        if (
+            isinstance(n, bool)
+            or not isinstance(n, int | float | np.integer | np.floating)
+            or not math.isfinite(n)
+            or int(n) != n
+        ):
+            raise ConfigError(f"n_sinusoids must be an integer, got {self.n_sinusoids!r}")
+        if self.n_sinusoids < MIN_SINUSOIDS:
+            raise ConfigError(
+                f"n_sinusoids must be >= {MIN_SINUSOIDS} (got {self.n_sinusoids}); "
+                f"use {RECOMMENDED_MIN_SINUSOIDS} or more (32 is the default)"
+            )
+        if self.generator == "sos" and self.n_sinusoids < RECOMMENDED_MIN_SINUSOIDS:
+            warnings.warn(
+                f"n_sinusoids = {self.n_sinusoids} < {RECOMMENDED_MIN_SINUSOIDS}: the fading "
+                "marginal is measurably non-Gaussian; use 32",
+                stacklevel=2,
+            )
+        check_nonnegative("k_factor", self.k_factor)
+        check_finite("los_angle_rad", self.los_angle_rad, "rad")
+        _check_positive("carrier_hz", self.carrier_hz, "Hz")
+
+    @property
+    def wavelength_m(self) -> float:
+        """λ = c / f_c [m]."""
+        return SPEED_OF_LIGHT_MPS / self.carrier_hz
+
+    @property
+    def wavenumber_rad_per_m(self) -> float:
+        """k = 2π / λ [rad/m]."""
+        return 2.0 * math.pi / self.wavelength_m
+
+    def doppler_hz(self, speed_mps: float) -> float:
+        """Maximum Doppler shift f_d = v·f_c / c [Hz] (= v/λ)."""
+        return speed_mps * self.carrier_hz / SPEED_OF_LIGHT_MPS
+
+    def draw(self, rng: np.random.Generator) -> FadingField:
+        """One realisation of the channel, drawn from ``rng`` (one per episode)."""
+        k = self.wavenumber_rad_per_m
+        los_power = self.k_factor / (self.k_factor + 1.0)
+        diffuse_power = 1.0 / (self.k_factor + 1.0)
+        waves: list[npt.NDArray[np.float64]] = []
+        if self.generator == "sos":
+            n = int(self.n_sinusoids)
+            u = rng.uniform(-math.pi, math.pi, size=n)
+            phi = rng.uniform(-math.pi, math.pi, size=n)
+            alpha = (2.0 * math.pi * np.arange(1, n + 1) + u) / n
+            amp = np.full(n, math.sqrt(diffuse_power / n))
+            waves.append(np.stack([amp, k * np.cos(alpha), k * np.sin(alpha), phi]))
+        if self.k_factor > 0.0:
+            phi0 = rng.uniform(-math.pi, math.pi)
+            a0 = self.los_angle_rad
+            los = [math.sqrt(los_power), k * math.cos(a0), k * math.sin(a0), phi0]
+            waves.append(np.array(los, dtype=np.float64).reshape(4, 1))
+        table = np.concatenate(waves, axis=1) if waves else np.zeros((4, 0))
+        sigma = math.sqrt(diffuse_power / 2.0) if self.generator == "iid" else 0.0
+        return FadingField(
+            table=np.ascontiguousarray(table, dtype=np.float64),
+            iid_sigma=sigma,
+            generator=self.generator,
+            temporal=self.domain == "temporal",
+        )
+
+
+@dataclass(frozen=True)
+class FadingField:
+    """One drawn realisation: a table of plane waves plus, for ``iid``, the diffuse σ.
+
+    Attributes:
+        table: (4, M) float64, rows ``[amplitude, k·cos α [rad/m], k·sin α [rad/m], phase]``.
+        iid_sigma: standard deviation of each quadrature of the iid diffuse part (0 if none).
+        generator: ``sos``, ``iid`` or ``none``.
+        temporal: True if the effective coordinate is (v·t, 0) rather than the position.
+    """
+
+    table: npt.NDArray[np.float64]
+    iid_sigma: float = 0.0
+    generator: str = "sos"
+    temporal: bool = False
+
+    def __post_init__(self) -> None:
+        self.table.setflags(write=False)
+
+    @property
+    def generator_code(self) -> int:
+        """Integer code of the generator for the compiled kernels."""
+        return GENERATOR_CODES[self.generator]
+
+    def gain(
+        self,
+        x_m: npt.ArrayLike,
+        y_m: npt.ArrayLike,
+        rng: np.random.Generator | None = None,
+    ) -> npt.NDArray[np.complex128]:
+        """Complex gain h at effective points (x, y) [m], by direct evaluation (any shape).
+
+        For ``temporal`` fields pass x = v·t and y = 0. ``iid`` needs ``rng`` for its diffuse
+        part; every other generator is a deterministic function of the point.
+        """
+        x = np.asarray(x_m, dtype=np.float64)
+        y = np.asarray(y_m, dtype=np.float64)
+        amp, kx, ky, ph = self.table
+        theta = np.multiply.outer(x, kx) + np.multiply.outer(y, ky) + ph
+        h = np.asarray((amp * np.exp(1j * theta)).sum(axis=-1), dtype=np.complex128)
+        if self.generator == "iid":
+            if rng is None:
+                raise ConfigError("iid fading needs a random generator to evaluate")
+            # Two normals per point, real part first, in C order: the kernels' draw order, so
+            # a generator in the same state gives the same diffuse samples here and there.
+            z = rng.standard_normal((*np.broadcast(x, y).shape, 2))
+            h = h + self.iid_sigma * (z[..., 0] + 1j * z[..., 1])
+        elif self.generator == "none":
+            h = np.ones(np.broadcast(x, y).shape, dtype=np.complex128)
+        return h
+
+
+@nb.njit(cache=True, nogil=True)
+def anchor_phasors(
+    table: npt.NDArray[np.float64],
+    ex: float,
+    ey: float,
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+) -> None:
+    """Set each wave's phasor a·exp(jθ) at effective point (ex, ey), by direct evaluation."""
+    for m in range(table.shape[1]):
+        theta = table[KX, m] * ex + table[KY, m] * ey + table[PHASE, m]
+        re[m] = table[AMP, m] * math.cos(theta)
+        im[m] = table[AMP, m] * math.sin(theta)
+
+
+@nb.njit(cache=True, nogil=True)
+def step_rotors(
+    table: npt.NDArray[np.float64],
+    edx: float,
+    edy: float,
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+) -> None:
+    """Unit rotors exp(j·(k_x·edx + k_y·edy)) that advance each phasor by one step."""
+    for m in range(table.shape[1]):
+        dtheta = table[KX, m] * edx + table[KY, m] * edy
+        rot_re[m] = math.cos(dtheta)
+        rot_im[m] = math.sin(dtheta)
+
+
+@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+def rotate_and_power(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+) -> float:
+    """Advance every phasor by its rotor and return |Σ phasors|² (the power gain |h|²)."""
+    sr = 0.0
+    si = 0.0
+    for m in range(re.shape[0]):
+        a = re[m]
+        b = im[m]
+        na = a * rot_re[m] - b * rot_im[m]
+        nb_ = a * rot_im[m] + b * rot_re[m]
+        re[m] = na
+        im[m] = nb_
+        sr += na
+        si += nb_
+    return sr * sr + si * si
+
+
+@nb.njit(cache=True, nogil=True)
+def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> float:
+    """|Σ phasors|² without advancing them."""
+    sr = 0.0
+    si = 0.0
+    for m in range(re.shape[0]):
+        sr += re[m]
+        si += im[m]
+    return sr * sr + si * si

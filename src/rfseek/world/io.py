@@ -1,0 +1,430 @@
+"""Floor plans from and to files: the text grid, images, and ``load_map`` for all of them.
+
+Text grid format (``.txt``)::
+
+    ; name: my-floor
+    ; cell_m: 0.5
+    ##########
+    #S...#..T#
+    #.##...#.#
+    ##########
+
+- One line per row of cells; the FIRST grid line is the NORTH edge (the loader flips rows,
+  so that row ``iy = 0`` of ``FloorPlan.walls`` is the south edge).
+- ``#`` wall, ``.`` free, ``S`` the UAV's start (a free cell), ``T`` the source (a free
+  cell); exactly one ``S`` and one ``T``. Start and source sit at the centres of their cells.
+- Lines starting with ``;`` are comments, allowed before and after the grid (``;`` because
+  ``#`` is the wall character). A comment of the form ``; key: value`` is a header; the keys
+  are ``name`` (defaults to the file name without suffix) and ``cell_m`` (the cell side [m]).
+  A ``cell_m`` given to the loader (``--cell-m`` on the command line) overrides the header;
+  one of the two is required.
+- Blank lines are allowed before and after the grid, trailing whitespace is ignored; the
+  grid itself is one block of equally long rows.
+
+Images (PNG and whatever Pillow reads): pixels with luminance < 128 (ITU-R 601 luma, after
+flattening any transparency onto white) are walls; one pixel is one cell of
+``metres_per_pixel``; the image's top row is the north edge; start and source are given
+in metres.
+
+Every refusal is a ``MapError`` that names the file, the line and column (or the pixel) and
+the fix. Maps are bounded to ``MAX_CELLS`` cells.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from rfseek.errors import ConfigError, MapError, check_positive
+
+from .floorplan import MAX_CELLS, FloorPlan, free_components
+from .geometry import point_free
+
+__all__ = [
+    "HEADER_KEYS",
+    "export_text",
+    "load_image",
+    "load_map",
+    "load_text",
+    "parse_text",
+    "save_text",
+]
+
+HEADER_KEYS = ("name", "cell_m")
+WALL, FREE, START, SOURCE = "#", ".", "S", "T"
+_GRID_CHARS = WALL + FREE + START + SOURCE
+_HEADER_RE = re.compile(r"^;\s*([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(.*?)\s*$")
+_CHAR_HELP = "use '#' for a wall, '.' for free space, 'S' for the start and 'T' for the source"
+WALL_LUMINANCE = 128  # image pixels darker than this (0..255) are walls
+
+
+def parse_text(
+    text: str, *, source: str = "<string>", cell_m: float | None = None, name: str | None = None
+) -> FloorPlan:
+    """Parse a text grid (format in the module docstring) into a FloorPlan.
+
+    ``source`` names the text in error messages (the file path); ``cell_m`` [m] overrides
+    the ``; cell_m:`` header; ``name`` overrides the ``; name:`` header.
+    """
+    headers: dict[str, tuple[int, str]] = {}
+    rows: list[tuple[int, str]] = []  # (line number, row), north row first
+    gap_line = 0  # first blank or comment line after the grid started
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.rstrip()
+        if not line or line.startswith(";"):
+            if rows and not gap_line:
+                gap_line = lineno
+            if line:
+                _read_header(line, lineno, source, headers)
+            continue
+        if gap_line:
+            raise MapError(
+                f"{source}, line {gap_line}: a blank or comment line interrupts the grid "
+                f"(more rows follow on line {lineno}); make the grid one block of rows"
+            )
+        rows.append((lineno, line))
+    if not rows:
+        raise MapError(
+            f"{source}: no grid rows found (empty map); write one line per row of cells, "
+            f"north row first, with {_CHAR_HELP}"
+        )
+    width = len(rows[0][1])
+    if len(rows) * width > MAX_CELLS:
+        raise MapError(
+            f"{source}: {len(rows)} rows × {width} columns = {len(rows) * width} cells exceeds "
+            f"the bound of {MAX_CELLS} cells; use a coarser grid"
+        )
+    starts: list[tuple[int, int]] = []  # (line, column), 1-based
+    sources: list[tuple[int, int]] = []
+    for lineno, row in rows:
+        if len(row) != width:
+            raise MapError(
+                f"{source}, line {lineno}: the row has {len(row)} characters but the first "
+                f"grid row (line {rows[0][0]}) has {width}; make all rows the same width"
+            )
+        for col, char in enumerate(row, start=1):
+            if char not in _GRID_CHARS:
+                raise MapError(
+                    f"{source}, line {lineno}, column {col}: unknown character {char!r}; "
+                    f"{_CHAR_HELP}"
+                )
+            if char == START:
+                starts.append((lineno, col))
+            elif char == SOURCE:
+                sources.append((lineno, col))
+    _check_one(source, "start", START, starts)
+    _check_one(source, "source", SOURCE, sources)
+
+    if cell_m is None:
+        if "cell_m" not in headers:
+            raise MapError(
+                f"{source}: no cell size; add a header line '; cell_m: 0.5' before the grid "
+                f"or pass the cell size (--cell-m) [m]"
+            )
+        h_line, h_value = headers["cell_m"]
+        cell = _parse_cell_m(h_value, f"{source}, line {h_line}")
+    else:
+        cell = _parse_cell_m(cell_m, f"{source}: cell_m")
+    if name is None:
+        name = headers["name"][1] if "name" in headers else _default_name(source)
+
+    ny = len(rows)
+    grid = np.array([list(row) for _, row in rows])  # (ny, nx) str, north row first
+    walls = np.ascontiguousarray((grid == WALL)[::-1])  # (ny, nx) bool, south row first
+    first_line = rows[0][0]
+
+    def centre(line_col: tuple[int, int]) -> tuple[float, float]:
+        iy = ny - 1 - (line_col[0] - first_line)
+        return ((line_col[1] - 1 + 0.5) * cell, (iy + 0.5) * cell)
+
+    labels = free_components(walls)
+
+    def label(line_col: tuple[int, int]) -> int:
+        return int(labels[ny - 1 - (line_col[0] - first_line), line_col[1] - 1])
+
+    (s_line, s_col), (t_line, t_col) = starts[0], sources[0]
+    l_s, l_t = label(starts[0]), label(sources[0])
+    if l_s != l_t:
+        n_s = int(np.count_nonzero(labels == l_s))
+        n_t = int(np.count_nonzero(labels == l_t))
+        enclosed = (
+            f"the start's region has {n_s} free cells and the source's {n_t}, so the "
+            f"{'start' if n_s <= n_t else 'source'} looks walled in"
+        )
+        raise MapError(
+            f"{source}: the start 'S' (line {s_line}, column {s_col}) is not connected to the "
+            f"source 'T' (line {t_line}, column {t_col}) through free cells ({enclosed}; "
+            f"cells connect through shared edges, not corners); open a passage of '.' cells "
+            f"between them"
+        )
+    try:
+        return FloorPlan(
+            name=name,
+            walls=walls,
+            cell_m=cell,
+            start_m=centre(starts[0]),
+            source_m=centre(sources[0]),
+        )
+    except (MapError, ConfigError) as exc:
+        raise MapError(f"{source}: {exc}") from None
+
+
+def load_text(path: str | os.PathLike[str], cell_m: float | None = None) -> FloorPlan:
+    """Load a text grid file (format in the module docstring); ``cell_m`` [m] overrides."""
+    p = Path(path)
+    text = _read_file(p)
+    return parse_text(text, source=str(p), cell_m=cell_m)
+
+
+def export_text(plan: FloorPlan) -> str:
+    """The plan as a text grid with ``name`` and ``cell_m`` headers (north row first).
+
+    Start and source are written as the ``S`` and ``T`` of the cells that contain them, so
+    they load back at those cells' centres: a plan whose start and source are cell centres
+    (every built-in and every text map) round-trips exactly through ``parse_text``.
+    """
+    ny, nx = plan.shape
+    grid = np.where(plan.walls, WALL, FREE).astype("<U1")  # (ny, nx), south row first
+    cells = []
+    for label, char, (x, y) in (
+        ("start", START, plan.start_m),
+        ("source", SOURCE, plan.source_m),
+    ):
+        iy = min(int(math.floor(y / plan.cell_m)), ny - 1)
+        ix = min(int(math.floor(x / plan.cell_m)), nx - 1)
+        cells.append((iy, ix))
+        if grid[iy, ix] != FREE:
+            raise MapError(
+                f"floor plan {plan.name!r}: the {label} and the other marker share cell "
+                f"(iy={iy}, ix={ix}), which a text grid cannot show; move one of them"
+            )
+        grid[iy, ix] = char
+    lines = [
+        f"; name: {plan.name}",
+        f"; cell_m: {plan.cell_m!r}",
+        f"; {nx} x {ny} cells = {plan.width_m:g} m x {plan.height_m:g} m; first grid line = "
+        f"north edge; '#' wall, '.' free, 'S' start, 'T' source",
+    ]
+    lines.extend("".join(row) for row in grid[::-1])
+    return "\n".join(lines) + "\n"
+
+
+def save_text(plan: FloorPlan, path: str | os.PathLike[str]) -> Path:
+    """Write ``export_text(plan)`` to ``path`` (parent folders are created); return the path."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(export_text(plan), encoding="utf-8")
+    return p
+
+
+def load_image(
+    path: str | os.PathLike[str],
+    metres_per_pixel: float,
+    start_m: tuple[float, float],
+    source_m: tuple[float, float],
+    *,
+    name: str | None = None,
+) -> FloorPlan:
+    """Load a floor plan from an image: dark pixels (luminance < 128) are walls.
+
+    One pixel is one cell of ``metres_per_pixel`` [m]; the image's top row is the north edge.
+    ``start_m`` and ``source_m`` are (x, y) [m] from the lower-left corner. Pixels in
+    messages are (column, row) counted from the image's top-left, as image editors show them.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    p = Path(path)
+    if not p.is_file():
+        raise MapError(f"{p}: no such file; check the path")
+    mpp = check_positive("metres_per_pixel (--cell-m)", metres_per_pixel, "m")
+    try:
+        with Image.open(p) as img:
+            w, h = img.size
+            if w * h > MAX_CELLS:
+                raise MapError(
+                    f"{p}: {w} × {h} = {w * h} pixels exceeds the bound of {MAX_CELLS} cells; "
+                    f"downscale the image (and scale metres per pixel with it)"
+                )
+            img.load()
+            if img.mode in ("RGBA", "LA", "PA") or "transparency" in img.info:
+                rgba = img.convert("RGBA")
+                white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
+                flat = Image.alpha_composite(white, rgba)
+            else:
+                flat = img
+            luminance = np.asarray(flat.convert("L"), dtype=np.uint8)  # (h, w), top row first
+    except MapError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
+        raise MapError(
+            f"{p}: cannot read it as an image ({exc}); give a PNG or another format "
+            f"Pillow reads"
+        ) from None
+    walls = np.ascontiguousarray(luminance[::-1] < WALL_LUMINANCE)  # (h, w), south row first
+    width_m, height_m = w * mpp, h * mpp
+    points = {}
+    for label, value in (("start", start_m), ("source", source_m)):
+        try:
+            x, y = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{p}: {label} must be a pair x,y in metres, got {value!r}") from None
+        if not (0.0 < x < width_m and 0.0 < y < height_m):
+            raise MapError(
+                f"{p}: the {label} ({x:g}, {y:g}) m is off the image, which spans "
+                f"0..{width_m:g} m × 0..{height_m:g} m ({w} × {h} pixels of {mpp:g} m); "
+                f"give a point inside it (x east, y north from the lower-left corner)"
+            )
+        col, row = _pixel_of(x, y, mpp, w, h)
+        if not point_free(walls, mpp, x, y):
+            if luminance[row, col] < WALL_LUMINANCE:
+                what = f"falls on the dark (wall) pixel (column {col}, row {row})"
+            else:
+                what = (
+                    f"lies on pixel (column {col}, row {row}) but touches a dark (wall) "
+                    f"pixel next to it"
+                )
+            raise MapError(
+                f"{p}: the {label} ({x:g}, {y:g}) m {what}, pixels counted from the top-left; "
+                f"pick a point in a light area, clear of dark pixels"
+            )
+        points[label] = ((x, y), (col, row))
+    labels = free_components(walls)
+    (s_xy, s_px), (t_xy, t_px) = points["start"], points["source"]
+    l_s = labels[h - 1 - s_px[1], s_px[0]]
+    l_t = labels[h - 1 - t_px[1], t_px[0]]
+    if l_s != l_t:
+        n_s = int(np.count_nonzero(labels == l_s))
+        n_t = int(np.count_nonzero(labels == l_t))
+        raise MapError(
+            f"{p}: the start (pixel column {s_px[0]}, row {s_px[1]}) is not connected to the "
+            f"source (pixel column {t_px[0]}, row {t_px[1]}) through light pixels (the "
+            f"start's region has {n_s} pixels, the source's {n_t}; pixels connect through "
+            f"edges, not corners); lighten a passage between them"
+        )
+    try:
+        return FloorPlan(
+            name=name if name is not None else p.stem,
+            walls=walls,
+            cell_m=mpp,
+            start_m=s_xy,
+            source_m=t_xy,
+        )
+    except (MapError, ConfigError) as exc:
+        raise MapError(f"{p}: {exc}") from None
+
+
+def load_map(
+    name_or_path: str | os.PathLike[str],
+    cell_m: float | None = None,
+    *,
+    start_m: tuple[float, float] | None = None,
+    source_m: tuple[float, float] | None = None,
+) -> FloorPlan:
+    """A built-in map by name, a text grid (``.txt``) or an image file.
+
+    ``cell_m`` [m]: for a text grid it overrides the ``; cell_m:`` header; for an image it is
+    the metres per pixel (required), and ``start_m``/``source_m`` (x, y) [m] are required.
+    Built-in maps take none of these.
+    """
+    from .maps import builtin_map, builtin_names
+
+    text = os.fspath(name_or_path)
+    if isinstance(name_or_path, str) and text in builtin_names():
+        if cell_m is not None or start_m is not None or source_m is not None:
+            raise ConfigError(
+                f"built-in map {text!r} has its own cell size, start and source; drop "
+                f"cell_m/start/source, or export it (rfseek map export) and edit the file"
+            )
+        return builtin_map(text)
+    path = Path(text)
+    if path.suffix.lower() == ".txt":
+        if start_m is not None or source_m is not None:
+            raise ConfigError(
+                f"{path}: a text grid marks its start and source with 'S' and 'T'; drop "
+                f"start/source"
+            )
+        return load_text(path, cell_m)
+    if path.is_file():
+        if cell_m is None or start_m is None or source_m is None:
+            raise MapError(
+                f"{path}: an image map needs the metres per pixel (--cell-m), the start "
+                f"(--start X,Y) and the source (--source X,Y) in metres"
+            )
+        return load_image(path, cell_m, start_m, source_m)
+    if path.suffix or os.sep in text or (os.altsep and os.altsep in text):
+        raise MapError(f"{path}: no such file; check the path")
+    return builtin_map(text)  # raises ConfigError naming the built-ins
+
+
+def _read_file(p: Path) -> str:
+    if not p.is_file():
+        raise MapError(f"{p}: no such file; check the path")
+    try:
+        return p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise MapError(
+            f"{p}: not a UTF-8 text file (byte {exc.start}); save it as plain text"
+        ) from None
+    except OSError as exc:
+        raise MapError(f"{p}: cannot read it ({exc.strerror}); check its permissions") from None
+
+
+def _read_header(line: str, lineno: int, source: str, headers: dict[str, tuple[int, str]]) -> None:
+    match = _HEADER_RE.match(line)
+    if match is None:
+        return  # a plain comment
+    key, value = match.group(1), match.group(2)
+    if key not in HEADER_KEYS:
+        close = difflib.get_close_matches(key, HEADER_KEYS, n=1, cutoff=0.75)
+        if close:
+            raise MapError(
+                f"{source}, line {lineno}: unknown header key {key!r}; did you mean "
+                f"{close[0]!r}? (header keys: {', '.join(HEADER_KEYS)})"
+            )
+        return  # a comment that happens to contain a colon
+    if key in headers:
+        raise MapError(
+            f"{source}, line {lineno}: header {key!r} given again (first on line "
+            f"{headers[key][0]}); keep one"
+        )
+    if not value:
+        raise MapError(f"{source}, line {lineno}: header {key!r} has no value; write '; {key}: …'")
+    headers[key] = (lineno, value)
+
+
+def _parse_cell_m(value: object, where: str) -> float:
+    try:
+        cell = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        cell = math.nan
+    if not (math.isfinite(cell) and cell > 0.0):
+        raise MapError(f"{where}: cell size must be a finite number > 0 [m], got {value!r}")
+    return cell
+
+
+def _check_one(source: str, label: str, char: str, found: list[tuple[int, int]]) -> None:
+    if not found:
+        raise MapError(f"{source}: no {label}; mark exactly one free cell with {char!r}")
+    if len(found) > 1:
+        where = "; ".join(f"line {ln}, column {col}" for ln, col in found[:5])
+        more = f" and {len(found) - 5} more" if len(found) > 5 else ""
+        raise MapError(
+            f"{source}: {len(found)} {label} cells {char!r} ({where}{more}); keep exactly one"
+        )
+
+
+def _default_name(source: str) -> str:
+    stem = Path(source).stem if not source.startswith("<") else ""
+    return stem or "unnamed"
+
+
+def _pixel_of(x: float, y: float, mpp: float, w: int, h: int) -> tuple[int, int]:
+    """(column, row) of the pixel containing (x, y) [m], counted from the top-left."""
+    col = min(int(math.floor(x / mpp)), w - 1)
+    row = h - 1 - min(int(math.floor(y / mpp)), h - 1)
+    return col, row

@@ -1,0 +1,255 @@
+"""Built-in floor plans: the paper's office floor, an atrium floor, and a toy for tests.
+
+All three are deterministic (no randomness). Their layouts are *assumed*: the paper's FIU EC
+3rd floor drawing is not available, so ``office-120x75`` only keeps what the paper states
+(120 m × 75 m, aisles only, UAV and source at opposite corners).
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from rfseek.errors import ConfigError, check_positive
+
+from .floorplan import FloorPlan
+from .io import parse_text
+
+__all__ = ["atrium_floor", "builtin_map", "builtin_names", "office_floor", "toy_floor"]
+
+Rect = tuple[float, float, float, float]  # (x0, y0, x1, y1) [m]
+
+
+def office_floor(
+    *,
+    width_m: float = 120.0,
+    height_m: float = 75.0,
+    cell_m: float = 0.5,
+    aisle_m: float = 3.0,
+    wall_m: float = 0.5,
+    ew_aisles_y_m: Sequence[float] = (25.0, 50.0),
+    ns_aisles_x_m: Sequence[float] = (40.0, 80.0),
+    ns_spurs_m: Sequence[tuple[float, float, float]] = (
+        (20.0, 0.0, 25.0),
+        (60.0, 25.0, 50.0),
+        (100.0, 50.0, 75.0),
+    ),
+    name: str = "office-120x75",
+) -> FloorPlan:
+    """The paper preset's office floor: free space is aisles only. *Assumed layout.*
+
+    - a solid outer wall ``wall_m`` thick (one cell by default) all round;
+    - a perimeter ring aisle ``aisle_m`` wide just inside it;
+    - full-length east-west aisles centred on ``ew_aisles_y_m`` [m] and full-height
+      north-south aisles centred on ``ns_aisles_x_m`` [m], each ``aisle_m`` wide;
+    - north-south spurs ``(x, y_from, y_to)`` [m] that join two east-west aisles (the ring
+      counts as the aisles at y = 0 and y = ``height_m``) in one band only, so that the
+      network is not a plain lattice: T-junctions as well as crossings;
+    - everything else (the rooms between aisles) is wall.
+
+    With the defaults: 3 m aisles on a 0.5 m grid, 4 × 4 aisle crossings plus three spurs,
+    twelve room blocks and so twelve independent loops. The UAV starts at the south-west corner of the ring and the source sits at
+    the north-east corner, each at the cell centre nearest the aisles' crossing point on
+    the side away from the outer wall (0.25 m off the centre lines, since a 6-cell aisle
+    has its centre line on a cell edge), so that both are cell centres and the text export
+    round-trips exactly.
+    """
+    cell = check_positive("cell_m", cell_m, "m")
+    a, w = aisle_m, wall_m
+    half = a / 2.0
+    rects: list[Rect] = [
+        (w, w, width_m - w, w + a),  # south ring
+        (w, height_m - w - a, width_m - w, height_m - w),  # north ring
+        (w, w, w + a, height_m - w),  # west ring
+        (width_m - w - a, w, width_m - w, height_m - w),  # east ring
+    ]
+    rects += [(w, y - half, width_m - w, y + half) for y in ew_aisles_y_m]
+    rects += [(x - half, w, x + half, height_m - w) for x in ns_aisles_x_m]
+    for x, y_from, y_to in ns_spurs_m:
+        y0 = max(y_from - half, w)
+        y1 = min(y_to + half, height_m - w)
+        rects.append((x - half, y0, x + half, y1))
+    walls = _carve(width_m, height_m, cell, rects)
+    corner = w + half
+    sx = (math.floor(corner / cell) + 0.5) * cell
+    sy = (math.floor(corner / cell) + 0.5) * cell
+    return FloorPlan(
+        name=name,
+        walls=walls,
+        cell_m=cell,
+        start_m=(sx, sy),
+        source_m=(width_m - sx, height_m - sy),
+    )
+
+
+def atrium_floor(*, cell_m: float = 0.5, name: str = "atrium-80x60") -> FloorPlan:
+    """An 80 m × 60 m floor with an open atrium, rooms with doorways and dead ends. *Assumed.*
+
+    A different shape from the office floor, so results are not tuned to one map:
+
+    - a 30 m × 20 m atrium (x 25–55 m, y 20–40 m) with four 1 m pillars, opened to the
+      corridors around it by four 4 m gaps in its 2 m thick surround;
+    - 3 m corridors: south (y 15–18 m) and north (y 42–45 m) across the floor, west
+      (x 20–23 m) and east (x 57–60 m) between them, making a ring round the atrium;
+    - a row of 9.5 m rooms (0.5 m walls) south of the south corridor and north of the north
+      corridor, each with a 1.5 m doorway onto the corridor;
+    - west wing: a 2 m dead-end corridor (y 29–31 m) running west from the west corridor,
+      with four rooms off it through 1.5 m doorways;
+    - east wing: an L-shaped 2 m dead-end corridor from the east corridor, and an open-plan
+      room (x 66–79 m) with desk partitions, entered through two doorways from the stub.
+
+    The UAV starts in the south-west room and the source is in the north-east room.
+    """
+    cell = check_positive("cell_m", cell_m, "m")
+    width_m, height_m = 80.0, 60.0
+    rects: list[Rect] = [
+        (25.0, 20.0, 55.0, 40.0),  # atrium
+        (3.0, 15.0, 77.0, 18.0),  # south corridor
+        (3.0, 42.0, 77.0, 45.0),  # north corridor
+        (20.0, 15.0, 23.0, 45.0),  # west corridor
+        (57.0, 15.0, 60.0, 45.0),  # east corridor
+        (38.0, 18.0, 42.0, 20.0),  # atrium openings: south, north, west, east
+        (38.0, 40.0, 42.0, 42.0),
+        (23.0, 28.0, 25.0, 32.0),
+        (55.0, 28.0, 57.0, 32.0),
+        (3.0, 29.0, 20.0, 31.0),  # west wing dead-end corridor
+        (60.0, 24.0, 64.0, 26.0),  # east wing L-shaped dead end: east, then north
+        (62.0, 24.0, 64.0, 38.0),
+        (66.0, 18.5, 79.0, 41.5),  # open-plan room
+        (64.0, 27.0, 66.0, 28.5),  # its doorways from the stub
+        (64.0, 34.0, 66.0, 35.5),
+    ]
+    for k in range(8):  # rooms south of the south corridor and north of the north one
+        x0 = 1.0 + 10.0 * k
+        x1 = min(x0 + 9.5, width_m - 1.0)
+        rects.append((x0, 1.0, x1, 14.5))
+        rects.append((x0 + 4.0, 14.5, x0 + 5.5, 15.0))  # doorway
+        rects.append((x0, 45.5, x1, height_m - 1.0))
+        rects.append((x0 + 4.0, 45.0, x0 + 5.5, 45.5))
+    for x0 in (1.0, 10.5):  # west wing rooms, 9 m wide, two each side of its corridor
+        rects.append((x0, 18.5, x0 + 9.0, 28.5))
+        rects.append((x0 + 4.0, 28.5, x0 + 5.5, 29.0))
+        rects.append((x0, 31.5, x0 + 9.0, 41.5))
+        rects.append((x0 + 4.0, 31.0, x0 + 5.5, 31.5))
+    walls = _carve(width_m, height_m, cell, rects)
+    blocks: list[Rect] = [
+        (32.0, 26.0, 33.0, 27.0),  # atrium pillars
+        (47.0, 26.0, 48.0, 27.0),
+        (32.0, 33.0, 33.0, 34.0),
+        (47.0, 33.0, 48.0, 34.0),
+    ]
+    blocks += [(69.0, y, 77.0, y + 0.5) for y in (23.0, 29.0, 35.0)]  # desk partitions
+    for x0, y0, x1, y1 in blocks:
+        walls[_rows(y0, y1, cell), _cols(x0, x1, cell)] = True
+    return FloorPlan(
+        name=name,
+        walls=walls,
+        cell_m=cell,
+        start_m=_snap((5.0, 7.5), cell),
+        source_m=_snap((75.0, 52.5), cell),
+    )
+
+
+TOY_GRID = """\
+; name: toy
+; cell_m: 0.5
+; 20 m x 12 m: a loop round a 13 m x 5 m block, a dead end into it from the north.
+########################################
+#......................................#
+#......................................#
+#..................................T...#
+#......................................#
+#......................................#
+#......................................#
+#......###########....###########......#
+#......###########....###########......#
+#......###########....###########......#
+#......###########....###########......#
+#......###########....###########......#
+#......###########....###########......#
+#......###########....###########......#
+#......##########################......#
+#......##########################......#
+#......##########################......#
+#......................................#
+#......................................#
+#......................................#
+#..S...................................#
+#......................................#
+#......................................#
+########################################
+"""
+
+
+def toy_floor() -> FloorPlan:
+    """A 20 m × 12 m floor for tests: a loop of 3 m corridors and a 2 m dead end (0.5 m cells).
+
+    Start (1.75, 1.75) m, source (17.75, 10.25) m; the block between them spans
+    x 3.5–16.5 m, y 3.5–8.5 m, so the shortest way round is by its north-west corner.
+    """
+    return parse_text(TOY_GRID, source="rfseek.world.maps.TOY_GRID")
+
+
+_BUILTINS: dict[str, Callable[[], FloorPlan]] = {
+    "office-120x75": office_floor,
+    "atrium-80x60": atrium_floor,
+    "toy": toy_floor,
+}
+
+
+def builtin_names() -> tuple[str, ...]:
+    """Names of the built-in floor plans, the paper preset first."""
+    return tuple(_BUILTINS)
+
+
+@functools.lru_cache(maxsize=None)
+def builtin_map(name: str) -> FloorPlan:
+    """The built-in floor plan ``name``; ConfigError naming the built-ins if there is none."""
+    try:
+        make = _BUILTINS[name]
+    except KeyError:
+        close = difflib.get_close_matches(str(name), _BUILTINS, n=1, cutoff=0.4)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(
+            f"unknown map {name!r}{hint} Built-in maps: {', '.join(_BUILTINS)}; or give a "
+            f"path to a .txt grid or an image"
+        ) from None
+    return make()
+
+
+def _carve(width_m: float, height_m: float, cell_m: float, rects: Sequence[Rect]) -> np.ndarray:
+    """All-wall grid (ny, nx) with the given rectangles [m] made free (edges on cell lines)."""
+    nx = _cells(width_m, cell_m)
+    ny = _cells(height_m, cell_m)
+    walls = np.ones((ny, nx), dtype=np.bool_)
+    for x0, y0, x1, y1 in rects:
+        walls[_rows(y0, y1, cell_m), _cols(x0, x1, cell_m)] = False
+    return walls
+
+
+def _cells(length_m: float, cell_m: float) -> int:
+    n = length_m / cell_m
+    k = round(n)
+    if abs(n - k) > 1e-9 * max(1.0, n):
+        raise ConfigError(
+            f"{length_m:g} m is not a whole number of {cell_m:g} m cells; pick a cell size "
+            f"that divides the layout's dimensions"
+        )
+    return int(k)
+
+
+def _rows(y0: float, y1: float, cell_m: float) -> slice:
+    return slice(_cells(y0, cell_m), _cells(y1, cell_m))
+
+
+def _cols(x0: float, x1: float, cell_m: float) -> slice:
+    return slice(_cells(x0, cell_m), _cells(x1, cell_m))
+
+
+def _snap(p: tuple[float, float], cell_m: float) -> tuple[float, float]:
+    """Centre of the cell containing p [m]."""
+    return ((math.floor(p[0] / cell_m) + 0.5) * cell_m, (math.floor(p[1] / cell_m) + 0.5) * cell_m)
