@@ -11,4 +11,7 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0"
 
+# Registers the Gymnasium environment RfSeek-v0 (cheap: gymnasium's registry, no env built).
+from rfseek.envs import registration as _registration  # noqa: F401
+
 __all__ = ["__version__"]

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -139,3 +143,21 @@ def test_floorplan_rejects_more_than_max_cells() -> None:
     walls = np.zeros((2, MAX_CELLS // 2 + 1), dtype=np.bool_)
     with pytest.raises(MapError, match=str(MAX_CELLS)):
         make(walls=walls)
+
+
+def test_floorplan_pickles_and_hashes_the_same_in_every_process() -> None:
+    plan = make()
+    back = pickle.loads(pickle.dumps(plan))
+    assert back == plan and hash(back) == hash(plan)
+    assert not back.walls.flags.writeable
+    code = (
+        "import numpy as np; from rfseek.world import FloorPlan\n"
+        "w = np.ones((4, 10), bool); w[1:-1, 1:-1] = False\n"
+        "print(hash(FloorPlan('corridor', w, 0.5, (0.75, 0.75), (4.25, 1.25))))"
+    )
+    # str hashes are salted per process (this one's and the child's differ); the plan's is not
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert int(out.stdout) == hash(plan)

@@ -30,7 +30,11 @@ def grid(nx: int, ny: int, *wall_cells: tuple[int, int]) -> np.ndarray:
 def _clip(p0: Fraction, d: Fraction, lo: Fraction, hi: Fraction) -> tuple[Fraction, Fraction]:
     """Parameter interval where p0 + t·d ∈ [lo, hi] (t unbounded); empty if lo_t > hi_t."""
     if d == 0:
-        return (Fraction(-(10**30)), Fraction(10**30)) if lo <= p0 <= hi else (Fraction(1), Fraction(0))
+        return (
+            (Fraction(-(10**30)), Fraction(10**30))
+            if lo <= p0 <= hi
+            else (Fraction(1), Fraction(0))
+        )
     a, b = (lo - p0) / d, (hi - p0) / d
     return (min(a, b), max(a, b))
 
@@ -52,7 +56,9 @@ def touched_cells(
     return cells
 
 
-def leaves_open_map(seg: tuple[float, float, float, float], nx: int, ny: int, shrink: Fraction) -> bool:
+def leaves_open_map(
+    seg: tuple[float, float, float, float], nx: int, ny: int, shrink: Fraction
+) -> bool:
     """True if an end is not strictly inside the map shrunk by ``shrink`` cells (convexity)."""
     x0, y0, x1, y1 = (Fraction(v) / Fraction(CELL_M) for v in seg)
     return not all(shrink < x < nx - shrink for x in (x0, x1)) or not all(
@@ -191,7 +197,9 @@ def test_free_distance_diagonal_stops_at_corner() -> None:
     s = math.sqrt(0.5)
     d = free_distance(walls, CELL_M, 0.25, 0.25, s, s, 100.0)
     assert d == pytest.approx(math.hypot(0.75, 0.75), abs=1e-8)
-    assert not segment_blocked(walls, CELL_M, 0.25, 0.25, 0.25 + 0.999 * d * s, 0.25 + 0.999 * d * s)
+    assert not segment_blocked(
+        walls, CELL_M, 0.25, 0.25, 0.25 + 0.999 * d * s, 0.25 + 0.999 * d * s
+    )
 
 
 def test_free_distance_blocked_start_or_degenerate_input_is_zero() -> None:

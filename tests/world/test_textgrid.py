@@ -172,6 +172,13 @@ def test_export_text_snaps_start_and_source_to_cell_centres() -> None:
     assert back == plan
 
 
+def test_export_text_refuses_start_and_source_in_one_cell() -> None:
+    plan = parse_text(SMALL)
+    shared = FloorPlan("shared", plan.walls, plan.cell_m, (0.6, 0.6), (0.9, 0.9))
+    with pytest.raises(MapError, match="share cell"):
+        export_text(shared)
+
+
 def test_export_text_first_grid_line_is_north() -> None:
     lines = [ln for ln in export_text(parse_text(SMALL)).splitlines() if not ln.startswith(";")]
     assert lines == SMALL.splitlines()[2:]

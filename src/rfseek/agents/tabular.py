@@ -74,6 +74,15 @@ class TabularAgent:
             )
 
     @property
+    def label(self) -> str:
+        """Short name: the registry name this record corresponds to."""
+        if self.kind == "random-walk":
+            return "random-walk"
+        if self.states == "single":
+            return "single-state"
+        return "q-varying" if self.learning_rate == "varying" else f"q-fixed(α={self.alpha:g})"
+
+    @property
     def kind_code(self) -> int:
         """Integer kind for the kernel."""
         return KIND_Q if self.kind == "q" else KIND_RANDOM_WALK

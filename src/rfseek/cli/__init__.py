@@ -10,9 +10,11 @@ from rich.markup import escape
 from rfseek.errors import RfseekError
 
 from . import bench as _bench  # noqa: F401  (each module registers its commands)
+from . import fly as _fly  # noqa: F401
 from . import maps as _maps  # noqa: F401
 from . import rss_trace as _rss_trace  # noqa: F401
 from . import run as _run  # noqa: F401
+from . import sweep as _sweep  # noqa: F401
 from ._app import app
 
 __all__ = ["app", "main"]
@@ -23,5 +25,5 @@ def main() -> None:
     try:
         app()
     except RfseekError as exc:
-        Console(stderr=True).print(f"[bold red]error:[/] {escape(str(exc))}")
+        Console(stderr=True, soft_wrap=True).print(f"[bold red]error:[/] {escape(str(exc))}")
         sys.exit(2)

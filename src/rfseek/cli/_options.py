@@ -2,19 +2,30 @@
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from rfseek.agents import make_agent
 from rfseek.engine import EpisodeSpec
+from rfseek.errors import ConfigError
 from rfseek.radio import Channel, Fading, PathLoss
-from rfseek.world import load_map
+from rfseek.world import FloorPlan, load_map
 
 MapOpt = Annotated[str, typer.Option("--map", help="Built-in map name or a .txt/.png file.")]
 CellOpt = Annotated[
-    float | None, typer.Option("--cell-m", help="Cell size [m] for map files without one.")
+    float | None,
+    typer.Option(
+        "--cell-m", help="Cell size [m]: overrides a .txt header; metres per pixel of an image."
+    ),
+]
+StartOpt = Annotated[
+    str | None, typer.Option("--start", help="Image maps: start 'x,y' [m] from the lower-left.")
+]
+SourceOpt = Annotated[
+    str | None, typer.Option("--source", help="Image maps: source 'x,y' [m] from the lower-left.")
 ]
 AgentOpt = Annotated[
     str, typer.Option("--agent", help="q-varying, q-fixed, single-state or random-walk.")
@@ -47,10 +58,45 @@ TmaxOpt = Annotated[float, typer.Option("--t-max-s", help="Flight-time limit T_m
 OutOpt = Annotated[Path, typer.Option("--out", help="Output file.")]
 
 
+def parse_xy(option: str, value: str | None) -> tuple[float, float] | None:
+    """Parse 'x,y' [m] given to ``option``; None stays None."""
+    if value is None:
+        return None
+    parts = value.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return (float(parts[0]), float(parts[1]))
+    except ValueError:
+        raise ConfigError(
+            f"{option} must be two numbers 'x,y' in metres, e.g. {option} 2.5,3.0; got {value!r}"
+        ) from None
+
+
+def load_plan(
+    name_or_file: str, cell_m: float | None, start: str | None, source: str | None
+) -> FloorPlan:
+    """The floor plan named on the command line (built-in, text grid or image)."""
+    return load_map(
+        name_or_file,
+        cell_m=cell_m,
+        start_m=parse_xy("--start", start),
+        source_m=parse_xy("--source", source),
+    )
+
+
+def spec_options(values: dict[str, object]) -> dict[str, Any]:
+    """The keyword arguments of ``build_spec`` picked from a command's ``locals()``."""
+    names = inspect.signature(build_spec).parameters
+    return {k: v for k, v in values.items() if k in names}
+
+
 def build_spec(
     *,
     map_name: str,
     cell_m: float | None,
+    start: str | None = None,
+    source: str | None = None,
     agent: str,
     speed_mps: float,
     window_s: float,
@@ -77,7 +123,7 @@ def build_spec(
             overrides[name] = value
     if alpha is not None and agent == "q-varying":
         overrides["learning_rate"] = "fixed"
-    plan = load_map(map_name, cell_m=cell_m)
+    plan = load_plan(map_name, cell_m, start, source)
     channel = Channel(
         p_tx_dbm=p_tx_dbm,
         pathloss=PathLoss(model=pathloss),

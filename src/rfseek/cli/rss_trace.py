@@ -136,9 +136,9 @@ def rss_trace(
         sample_rate_hz=sample_rate_hz,
     )
     n_samples = max(1, round(duration_s * sample_rate_hz))
-    if n_samples > 10**8:
+    if n_samples > 10**7:
         raise ConfigError(
-            f"--duration-s × --sample-rate-hz gives {n_samples} samples per speed; keep it <= 1e8"
+            f"--duration-s × --sample-rate-hz gives {n_samples} samples per speed; keep it <= 1e7"
         )
     source = (0.0, 0.0)
     start = (-start_distance_m, 0.0)

@@ -71,6 +71,8 @@ def run_command(
         int | None, typer.Option("--workers", help="Threads (default: all cores).")
     ] = None,
     cell_m: o.CellOpt = None,
+    start: o.StartOpt = None,
+    source: o.SourceOpt = None,
     epsilon: o.EpsOpt = None,
     gamma: o.GammaOpt = None,
     alpha: o.AlphaOpt = None,
@@ -90,13 +92,7 @@ def run_command(
     """Run a batch of episodes and write one CSV row per episode."""
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
-    spec = o.build_spec(
-        map_name=map_name, cell_m=cell_m, agent=agent, speed_mps=speed_mps, window_s=window_s,
-        epsilon=epsilon, gamma=gamma, alpha=alpha, p_tx_dbm=p_tx_dbm, pathloss=pathloss,
-        generator=generator, domain=domain, n_sinusoids=n_sinusoids, k_factor=k_factor,
-        sample_rate_hz=sample_rate_hz, average=average, obstacle_rule=obstacle_rule,
-        success=success, success_radius_m=success_radius_m, t_max_s=t_max_s,
-    )  # fmt: skip
+    spec = o.build_spec(**o.spec_options(locals()))
     console = Console()
     with Progress(
         "[progress.description]{task.description}",

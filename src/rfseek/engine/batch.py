@@ -17,9 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from rfseek.agents import TabularAgent
 from rfseek.errors import ConfigError
 
-from .kernel import LOG_COLUMNS, run_episode
+from .kernel import LOG_COLUMNS, EpisodeParams, run_episode
+from .pyloop import run_python_episode
 from .spec import EpisodeSpec
 
 RESULT_COLUMNS = (
@@ -103,17 +105,40 @@ class BatchResult:
         ]
 
 
+Outcome = tuple[float, bool, int, float, int, float]
+
+
+def _episode(
+    spec: EpisodeSpec,
+    params: EpisodeParams,
+    rng: np.random.Generator,
+    q: npt.NDArray[np.float64],
+    log: npt.NDArray[np.float64],
+    samples: npt.NDArray[np.float64],
+) -> Outcome:
+    """One episode on the compiled loop or the Python loop; ``q`` receives the Q-table."""
+    table = spec.channel.fading.draw(rng).table
+    if isinstance(spec.agent, TabularAgent):
+        return run_episode(params, table, rng, q, log, samples)
+    out, q_final = run_python_episode(
+        spec, spec.agent, params, table, rng, log if log.shape[0] else None,
+        samples if samples.shape[0] else None,
+    )  # fmt: skip
+    if q_final is not None and q.size:
+        q[...] = q_final
+    return out
+
+
 def run_one(
     spec: EpisodeSpec, seed: int, index: int = 0, *, stream: Sequence[int] = ()
-) -> tuple[tuple[float, bool, int, float, int, float], EpisodeTrace]:
+) -> tuple[Outcome, EpisodeTrace]:
     """Run a single episode with its full trace (a batch of one, plus the log)."""
     params = spec.kernel_params()
     rng = episode_rng(seed, index, stream)
-    table = spec.channel.fading.draw(rng).table
-    q = np.zeros((spec.agent.n_states, 8))
+    q = np.zeros((spec.q_rows, 8))
     log = np.full((spec.max_epochs + 1, len(LOG_COLUMNS)), np.nan)
     samples = np.full((spec.max_epochs + 1) * spec.n_samples, np.nan)
-    out = run_episode(params, table, rng, q, log, samples)
+    out = _episode(spec, params, rng, q, log, samples)
     epochs = int(out[2])
     trace = EpisodeTrace(log=log[:epochs], samples_dbm=samples[: epochs * spec.n_samples], q=q)
     return out, trace
@@ -148,7 +173,7 @@ def run_batch(
         raise ConfigError(f"workers must be >= 1, got {workers!r}")
     params = spec.kernel_params()
     n_workers = min(workers or default_workers(), max(1, n_episodes))
-    n_states = spec.agent.n_states
+    n_states = spec.q_rows
     time_s = np.empty(n_episodes)
     success = np.zeros(n_episodes, dtype=np.bool_)
     epochs = np.zeros(n_episodes, dtype=np.int64)
@@ -161,8 +186,7 @@ def run_batch(
 
     def work(k: int) -> int:
         rng = episode_rng(seed, first_episode + k, stream)
-        table = spec.channel.fading.draw(rng).table
-        out = run_episode(params, table, rng, q_tables[k], empty_log, empty_samples)
+        out = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples)
         time_s[k], success[k], epochs[k], metres[k], redraws[k], final[k] = out
         if progress is not None:
             progress(1)

@@ -9,6 +9,7 @@ from functools import cached_property
 import numpy as np
 
 from rfseek.agents import TabularAgent
+from rfseek.agents.base import PythonAgent
 from rfseek.errors import ConfigError, check_choice, check_positive
 from rfseek.radio import Channel
 from rfseek.world import FloorPlan, shortest_flight
@@ -25,7 +26,8 @@ class EpisodeSpec:
 
     Args:
         plan: the floor plan (start and source included).
-        agent: the navigator's parameters.
+        agent: the navigator's parameters: a ``TabularAgent`` (runs inside the compiled
+            episode loop) or a ``PythonAgent`` (runs in ``engine.pyloop`` on the same kernel).
         channel: the radio channel and how it is sampled.
         speed_mps: UAV speed v [m/s].
         window_s: averaging window T_S = one decision epoch [s].
@@ -40,7 +42,7 @@ class EpisodeSpec:
     """
 
     plan: FloorPlan
-    agent: TabularAgent = field(default_factory=TabularAgent)
+    agent: TabularAgent | PythonAgent = field(default_factory=TabularAgent)
     channel: Channel = field(default_factory=Channel)
     speed_mps: float = 1.0
     window_s: float = 1.0
@@ -70,6 +72,21 @@ class EpisodeSpec:
             )
 
     @property
+    def compiled(self) -> bool:
+        """True if the navigator runs inside the compiled episode loop."""
+        return isinstance(self.agent, TabularAgent)
+
+    @property
+    def agent_label(self) -> str:
+        """The navigator's short name."""
+        return self.agent.label
+
+    @property
+    def q_rows(self) -> int:
+        """Rows of the per-episode Q-table record (0 for navigators without one)."""
+        return self.agent.n_states if isinstance(self.agent, TabularAgent) else 0
+
+    @property
     def step_m(self) -> float:
         """Length of one full epoch's flight v·T_S [m]."""
         return self.speed_mps * self.window_s
@@ -96,7 +113,9 @@ class EpisodeSpec:
 
     def kernel_params(self) -> EpisodeParams:
         """The record in the plain numbers and arrays the compiled kernel takes."""
-        ch, ag, fd = self.channel, self.agent, self.channel.fading
+        ch, fd = self.channel, self.channel.fading
+        # Python navigators ignore the learner fields; they get the defaults.
+        ag = self.agent if isinstance(self.agent, TabularAgent) else TabularAgent()
         return EpisodeParams(
             walls=np.ascontiguousarray(self.plan.walls, dtype=np.bool_),
             cell_m=float(self.plan.cell_m),

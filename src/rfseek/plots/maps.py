@@ -43,12 +43,16 @@ def draw_floorplan(
     path_label: str = "oracle path",
     scale_bar: bool = True,
     title: str | None = None,
+    legend: str = "outside",
 ) -> Axes:
     """Draw ``plan`` on ``ax`` in metres (x east, y north, equal aspect); return ``ax``.
 
     ``path``: an OraclePath or waypoints (k, 2) [m], drawn as a line. ``goal_radius_m`` [m]:
     radius of the goal disc drawn round the source (defaults to the path's, if it has one).
+    ``legend``: "outside" (right of the axes), "inside" (matplotlib's best spot) or "none".
     """
+    if legend not in ("outside", "inside", "none"):
+        raise ValueError(f"legend must be 'outside', 'inside' or 'none', got {legend!r}")
     walls = plan.walls.astype(np.uint8)  # (ny, nx), row 0 south
     ax.imshow(
         walls,
@@ -82,7 +86,9 @@ def draw_floorplan(
         )
     if points is not None and len(points) > 0:
         ax.plot(points[:, 0], points[:, 1], color=PATH_COLOUR, linewidth=1.2, label=path_label)
-    ax.plot(*plan.start_m, marker="o", color=START_COLOUR, markersize=6, linestyle="", label="start")
+    ax.plot(
+        *plan.start_m, marker="o", color=START_COLOUR, markersize=6, linestyle="", label="start"
+    )
     ax.plot(
         *plan.source_m, marker="*", color=SOURCE_COLOUR, markersize=10, linestyle="", label="source"
     )
@@ -115,7 +121,12 @@ def draw_floorplan(
                 fontproperties={"size": FONT_SIZE_PT},
             )
         )
-    ax.legend(loc="upper left", fontsize=FONT_SIZE_PT, framealpha=0.9, bbox_to_anchor=(1.01, 1.0))
+    if legend == "outside":
+        ax.legend(
+            loc="upper left", fontsize=FONT_SIZE_PT, framealpha=0.9, bbox_to_anchor=(1.01, 1.0)
+        )
+    elif legend == "inside":
+        ax.legend(loc="best", fontsize=FONT_SIZE_PT, framealpha=0.9)
     style_axes(ax)
     return ax
 

@@ -32,9 +32,9 @@ def new_figure(width_in: float = 6.4, height_in: float = 4.8) -> Figure:
 def style_axes(ax: Axes) -> None:
     """Apply the shared font sizes to one axes."""
     ax.tick_params(labelsize=FONT_SIZE_PT)
-    ax.xaxis.label.set_size(LABEL_SIZE_PT)
-    ax.yaxis.label.set_size(LABEL_SIZE_PT)
-    ax.title.set_size(TITLE_SIZE_PT)
+    ax.xaxis.label.set_fontsize(LABEL_SIZE_PT)
+    ax.yaxis.label.set_fontsize(LABEL_SIZE_PT)
+    ax.title.set_fontsize(TITLE_SIZE_PT)
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, pdf: bool = False) -> list[Path]:

@@ -3,16 +3,21 @@
 from .fading import FADING_DOMAINS, FADING_GENERATORS, Fading, FadingField
 from .pathloss import PATHLOSS_MODELS, SPEED_OF_LIGHT_MPS, PathLoss
 from .sensing import (
+    ANCHOR_BLOCK,
     AVERAGING,
     Channel,
+    LineTrace,
     WindowReading,
     average_window,
     rss_direct,
+    rss_line,
+    sense_line,
     sense_window,
     window_rss,
 )
 
 __all__ = [
+    "ANCHOR_BLOCK",
     "AVERAGING",
     "FADING_DOMAINS",
     "FADING_GENERATORS",
@@ -21,10 +26,13 @@ __all__ = [
     "Channel",
     "Fading",
     "FadingField",
+    "LineTrace",
     "PathLoss",
     "WindowReading",
     "average_window",
     "rss_direct",
+    "rss_line",
+    "sense_line",
     "sense_window",
     "window_rss",
 ]

@@ -168,7 +168,9 @@ class FadingField:
         """Complex gain h at effective points (x, y) [m], by direct evaluation (any shape).
 
         For ``temporal`` fields pass x = v·t and y = 0. ``iid`` needs ``rng`` for its diffuse
-        part; every other generator is a deterministic function of the point.
+        part (two normals per point, real then imaginary, in C order: what the kernels draw,
+        so the same generator state gives the same samples); every other generator is a
+        deterministic function of the point.
         """
         x = np.asarray(x_m, dtype=np.float64)
         y = np.asarray(y_m, dtype=np.float64)

@@ -6,6 +6,17 @@ flown segment, and reports their mean in dB (default) or the dB of their mean li
 
 ``sense_leg`` is the compiled kernel shared by the engine, the Gymnasium env and the trace
 command; ``rss_direct`` evaluates the same quantity by direct summation, as the reference.
+``rss_line`` (kernel ``sense_line``) samples a long straight constant-speed line at
+t_j = t0 + j/f_rss, re-anchoring the phasors every ``ANCHOR_BLOCK`` samples so that a trace cut
+into chunks equals the trace taken at once, bit for bit.
+
+Accuracy: the phasors are rotated, not re-evaluated, between anchors; each rotation adds a
+~1e-16 relative rounding, so after 10^7 steps |h|² has drifted by ~1e-9 (tests/radio). The
+kernels therefore never rotate far: ``sense_window`` anchors every epoch, ``sense_line`` every
+1024 samples, and both then agree with ``rss_direct`` to < 1e-9 dB. At large effective
+coordinates (a temporal field late in a long episode, x = v·t of many km) a double fixes the
+phase only to ~|k·x|·1e-16 rad, so there any two evaluations, direct ones included, differ by
+more than 1e-9 dB inside deep fades.
 """
 
 from __future__ import annotations
@@ -79,6 +90,35 @@ class Channel:
         return max(1, round(window_s * self.sample_rate_hz))
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _fold_in(prod: float, log10_sum: float, factor: float) -> tuple[float, float]:
+    """Multiply ``factor`` into a running product; fold the product into a log10 sum."""
+    if FACTOR_MIN <= factor <= FACTOR_MAX:
+        prod *= factor
+        if not PRODUCT_MIN <= prod <= PRODUCT_MAX:
+            log10_sum += math.log10(prod)
+            prod = 1.0
+    else:
+        log10_sum += math.log10(factor)
+    return prod, log10_sum
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _second_line_region(lines: npt.NDArray[np.float64]) -> tuple[float, bool]:
+    """Where the second path-loss line is the larger: (d²_cross, above) [m²].
+
+    The second line applies where d² > d²_cross if ``above``, else where d² < d²_cross;
+    d²_cross = inf with ``above`` means never (single-line models).
+    """
+    a1, b1, a2, b2 = lines[0], lines[1], lines[2], lines[3]
+    if lines[5] == 0.0:
+        return math.inf, True
+    if b1 != b2:
+        # a1 + b1·L = a2 + b2·L at L = (a2 − a1)/(b1 − b2), L = log10(d²).
+        return 10.0 ** ((a2 - a1) / (b1 - b2)), b2 > b1
+    return (0.0 if a2 > a1 else math.inf), True
+
+
 @nb.njit(cache=True, nogil=True)
 def sense_leg(
     lines: npt.NDArray[np.float64],
@@ -108,25 +148,21 @@ def sense_leg(
     written to ``out[out_offset:out_offset + n]`` when ``out`` is long enough (pass an empty
     array to keep none). Returns (sum of the samples in dB, or of their power in mW; x; y).
 
-    The sum takes few logarithms: Σ 10·log10|h|² = 10·log10 Π|h|² and, for a single-line
-    path loss a + b·log10(d²), Σ PL = n·a + b·log10 Π d². The products are folded into a log
-    before they can under- or overflow. The sum is the same whether samples are stored or not.
+    The sum takes few logarithms. Every path-loss model is one line a + b·log10(d²) or the
+    larger of two, so with the samples on line k counted n_k:
+    Σ RSS = Σ_k [n_k·(P_tx − a_k) − b_k·log10 Π_k d²] + 10·log10 Π |h|². The products are
+    folded into their logs before they can under- or overflow; in linear mode each sample
+    costs one power function, |h|²·10^((P_tx − a_k)/10)·(d²)^(−b_k/10). The sum does not
+    depend on whether the samples are stored.
     """
     store = out.shape[0] >= out_offset + n
-    single_line = lines[5] == 0.0
     d2_min = lines[4]
-    if linear and single_line:
-        # mW = |h|²·10^((P_tx − a)/10)·(d²)^(−b/10): one power function per sample.
-        scale_mw = 10.0 ** ((p_tx_dbm - lines[0]) / 10.0)
-        d2_exponent = -lines[1] / 10.0
-    else:
-        scale_mw = 1.0
-        d2_exponent = 0.0
-    acc = 0.0  # linear: Σ mW; dB with the max of two lines: Σ −PL
-    prod_p = 1.0  # Π |h|² since the last fold
-    log_p = 0.0  # Σ log10 |h|² folded so far
-    prod_d = 1.0  # Π max(d², d_min²) since the last fold
-    log_d = 0.0
+    d2_cross, second_above = _second_line_region(lines)
+    # Line k = 1, 2: samples on it, Π d² (and its folded log10), or Σ |h|²·(d²)^(−b_k/10).
+    n1, prod1, log1, lin1 = 0, 1.0, 0.0, 0.0
+    n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
+    exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
+    prod_p, log_p = 1.0, 0.0  # Π |h|² and its folded log10
     for i in range(n):
         x += dx
         y += dy
@@ -151,37 +187,31 @@ def sense_leg(
             out[out_offset + i] = (
                 p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
             )
+        d2 = max(d2, d2_min)
+        on_second = d2 > d2_cross if second_above else d2 < d2_cross
         if linear:
-            if single_line:
-                acc += power * max(d2, d2_min) ** d2_exponent
+            if on_second:
+                lin2 += power * d2**exp2
             else:
-                acc += power * 10.0 ** ((p_tx_dbm - pathloss_db_from_d2(lines, d2)) / 10.0)
-            continue
-        if FACTOR_MIN <= power <= FACTOR_MAX:
-            prod_p *= power
-            if not PRODUCT_MIN <= prod_p <= PRODUCT_MAX:
-                log_p += math.log10(prod_p)
-                prod_p = 1.0
+                lin1 += power * d2**exp1
         else:
-            log_p += math.log10(power)
-        if single_line:
-            d2c = max(d2, d2_min)
-            if FACTOR_MIN <= d2c <= FACTOR_MAX:
-                prod_d *= d2c
-                if not PRODUCT_MIN <= prod_d <= PRODUCT_MAX:
-                    log_d += math.log10(prod_d)
-                    prod_d = 1.0
+            prod_p, log_p = _fold_in(prod_p, log_p, power)
+            if on_second:
+                n2 += 1
+                prod2, log2 = _fold_in(prod2, log2, d2)
             else:
-                log_d += math.log10(d2c)
-        else:
-            acc -= pathloss_db_from_d2(lines, d2)
+                n1 += 1
+                prod1, log1 = _fold_in(prod1, log1, d2)
     if linear:
-        return acc * scale_mw, x, y
-    fading_db = 10.0 * (log_p + math.log10(prod_p))
-    if single_line:
-        acc = n * (p_tx_dbm - lines[0]) - lines[1] * (log_d + math.log10(prod_d)) + fading_db
-    else:
-        acc += n * p_tx_dbm + fading_db
+        acc = 0.0
+        if n > 0:
+            acc = lin1 * 10.0 ** ((p_tx_dbm - lines[0]) / 10.0)
+            acc += lin2 * 10.0 ** ((p_tx_dbm - lines[2]) / 10.0)
+        return acc, x, y
+    acc = n1 * (p_tx_dbm - lines[0]) - lines[1] * (log1 + math.log10(prod1))
+    if n2 > 0:
+        acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
+    acc += 10.0 * (log_p + math.log10(prod_p))
     return acc, x, y
 
 

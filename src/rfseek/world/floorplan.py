@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -89,9 +91,7 @@ class FloorPlan:
         object.__setattr__(self, "walls", walls)
         object.__setattr__(self, "start_m", start)
         object.__setattr__(self, "source_m", source)
-        object.__setattr__(
-            self, "_hash", hash((name, walls.shape, cell_m, start, source, walls.tobytes()))
-        )
+        object.__setattr__(self, "_hash", _content_hash(name, walls, cell_m, start, source))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -138,6 +138,10 @@ class FloorPlan:
     def __hash__(self) -> int:
         return self._hash
 
+    def __reduce__(self) -> tuple[type[FloorPlan], tuple[object, ...]]:
+        # Rebuild through __init__, so the copy is validated and its walls read-only again.
+        return (FloorPlan, (self.name, self.walls, self.cell_m, self.start_m, self.source_m))
+
     def __repr__(self) -> str:
         ny, nx = self.shape
         return (
@@ -153,9 +157,24 @@ def free_components(walls: np.ndarray) -> np.ndarray:
     return np.asarray(labels)
 
 
-def _point(name: str, label: str, value: object) -> tuple[float, float]:
+def _content_hash(
+    name: str,
+    walls: np.ndarray,
+    cell_m: float,
+    start: tuple[float, float],
+    source: tuple[float, float],
+) -> int:
+    """A hash of the plan's contents that is the same in every process (unlike ``hash(str)``,
+    which is salted per process), so that plans compare correctly after pickling."""
+    digest = hashlib.blake2b(digest_size=8)
+    digest.update(repr((name, walls.shape, cell_m, start, source)).encode())
+    digest.update(np.packbits(walls).tobytes())
+    return int.from_bytes(digest.digest(), "little", signed=True)
+
+
+def _point(name: str, label: str, value: Any) -> tuple[float, float]:
     try:
-        x, y = value  # type: ignore[misc]
+        x, y = value
         p = (float(x), float(y))
     except (TypeError, ValueError):
         raise ConfigError(
@@ -168,7 +187,7 @@ def _point(name: str, label: str, value: object) -> tuple[float, float]:
 
 def _cell_of(p: tuple[float, float], cell_m: float) -> tuple[int, int]:
     """Index (iy, ix) of the cell containing point p [m]."""
-    return (int(math.floor(p[1] / cell_m)), int(math.floor(p[0] / cell_m)))
+    return (math.floor(p[1] / cell_m), math.floor(p[0] / cell_m))
 
 
 def _check_point_free(

@@ -67,8 +67,8 @@ def segment_blocked(
     dy = gy1 - gy0
     y_min = min(gy0, gy1)
     y_max = max(gy0, gy1)
-    ix_lo = max(int(math.ceil(gx0 - eps)) - 1, 0)
-    ix_hi = min(int(math.floor(gx1 + eps)), nx - 1)
+    ix_lo = max(math.ceil(gx0 - eps) - 1, 0)
+    ix_hi = min(math.floor(gx1 + eps), nx - 1)
     for ix in range(ix_lo, ix_hi + 1):
         # The part of the segment inside column ix (grown by eps) spans [ya, yb] in y.
         if dx > 0.0:
@@ -81,8 +81,8 @@ def segment_blocked(
             yb = gy1
         ylo = min(max(min(ya, yb), y_min), y_max)
         yhi = max(min(max(ya, yb), y_max), y_min)
-        iy_lo = max(int(math.ceil(ylo - eps)) - 1, 0)
-        iy_hi = min(int(math.floor(yhi + eps)), ny - 1)
+        iy_lo = max(math.ceil(ylo - eps) - 1, 0)
+        iy_hi = min(math.floor(yhi + eps), ny - 1)
         for iy in range(iy_lo, iy_hi + 1):
             if walls[iy, ix]:
                 return True
@@ -135,8 +135,8 @@ def free_distance(
     # Columns touched by the capped ray, visited in the ray's order so that the sweep can
     # stop once a column is entered after the best hit so far.
     gx1 = gx0 + t_best * ux
-    ix_first = max(int(math.ceil(min(gx0, gx1) - eps)) - 1, 0)
-    ix_last = min(int(math.floor(max(gx0, gx1) + eps)), nx - 1)
+    ix_first = max(math.ceil(min(gx0, gx1) - eps) - 1, 0)
+    ix_last = min(math.floor(max(gx0, gx1) + eps), nx - 1)
     n_cols = ix_last - ix_first + 1
     for k in range(n_cols):
         ix = ix_first + k if ux >= 0.0 else ix_last - k
@@ -156,8 +156,8 @@ def free_distance(
             continue
         ya = gy0 + t_lo * uy
         yb = gy0 + t_hi * uy
-        iy_lo = max(int(math.ceil(min(ya, yb) - eps)) - 1, 0)
-        iy_hi = min(int(math.floor(max(ya, yb) + eps)), ny - 1)
+        iy_lo = max(math.ceil(min(ya, yb) - eps) - 1, 0)
+        iy_hi = min(math.floor(max(ya, yb) + eps), ny - 1)
         for iy in range(iy_lo, iy_hi + 1):
             if not walls[iy, ix]:
                 continue

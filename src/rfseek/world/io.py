@@ -101,22 +101,23 @@ def parse_text(
         )
     starts: list[tuple[int, int]] = []  # (line, column), 1-based
     sources: list[tuple[int, int]] = []
+    allowed = frozenset(_GRID_CHARS)
     for lineno, row in rows:
         if len(row) != width:
             raise MapError(
                 f"{source}, line {lineno}: the row has {len(row)} characters but the first "
                 f"grid row (line {rows[0][0]}) has {width}; make all rows the same width"
             )
-        for col, char in enumerate(row, start=1):
-            if char not in _GRID_CHARS:
-                raise MapError(
-                    f"{source}, line {lineno}, column {col}: unknown character {char!r}; "
-                    f"{_CHAR_HELP}"
-                )
-            if char == START:
-                starts.append((lineno, col))
-            elif char == SOURCE:
-                sources.append((lineno, col))
+        if not allowed.issuperset(row):
+            col, char = next((c, ch) for c, ch in enumerate(row, start=1) if ch not in allowed)
+            raise MapError(
+                f"{source}, line {lineno}, column {col}: unknown character {char!r}; {_CHAR_HELP}"
+            )
+        for char, found in ((START, starts), (SOURCE, sources)):
+            col = row.find(char)
+            while col >= 0:
+                found.append((lineno, col + 1))
+                col = row.find(char, col + 1)
     _check_one(source, "start", START, starts)
     _check_one(source, "source", SOURCE, sources)
 
@@ -134,8 +135,9 @@ def parse_text(
         name = headers["name"][1] if "name" in headers else _default_name(source)
 
     ny = len(rows)
-    grid = np.array([list(row) for _, row in rows])  # (ny, nx) str, north row first
-    walls = np.ascontiguousarray((grid == WALL)[::-1])  # (ny, nx) bool, south row first
+    chars = np.frombuffer("".join(row for _, row in rows).encode("ascii"), dtype=np.uint8)
+    grid = chars.reshape(ny, width)  # (ny, nx) character codes, north row first
+    walls = np.ascontiguousarray((grid == ord(WALL))[::-1])  # (ny, nx) bool, south row first
     first_line = rows[0][0]
 
     def centre(line_col: tuple[int, int]) -> tuple[float, float]:
@@ -190,17 +192,12 @@ def export_text(plan: FloorPlan) -> str:
     """
     ny, nx = plan.shape
     grid = np.where(plan.walls, WALL, FREE).astype("<U1")  # (ny, nx), south row first
-    cells = []
-    for label, char, (x, y) in (
-        ("start", START, plan.start_m),
-        ("source", SOURCE, plan.source_m),
-    ):
-        iy = min(int(math.floor(y / plan.cell_m)), ny - 1)
-        ix = min(int(math.floor(x / plan.cell_m)), nx - 1)
-        cells.append((iy, ix))
+    for char, (x, y) in ((START, plan.start_m), (SOURCE, plan.source_m)):
+        iy = min(math.floor(y / plan.cell_m), ny - 1)
+        ix = min(math.floor(x / plan.cell_m), nx - 1)
         if grid[iy, ix] != FREE:
             raise MapError(
-                f"floor plan {plan.name!r}: the {label} and the other marker share cell "
+                f"floor plan {plan.name!r}: the start and the source share cell "
                 f"(iy={iy}, ix={ix}), which a text grid cannot show; move one of them"
             )
         grid[iy, ix] = char
@@ -262,8 +259,7 @@ def load_image(
         raise
     except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
         raise MapError(
-            f"{p}: cannot read it as an image ({exc}); give a PNG or another format "
-            f"Pillow reads"
+            f"{p}: cannot read it as an image ({exc}); give a PNG or another format Pillow reads"
         ) from None
     walls = np.ascontiguousarray(luminance[::-1] < WALL_LUMINANCE)  # (h, w), south row first
     width_m, height_m = w * mpp, h * mpp
@@ -425,6 +421,6 @@ def _default_name(source: str) -> str:
 
 def _pixel_of(x: float, y: float, mpp: float, w: int, h: int) -> tuple[int, int]:
     """(column, row) of the pixel containing (x, y) [m], counted from the top-left."""
-    col = min(int(math.floor(x / mpp)), w - 1)
-    row = h - 1 - min(int(math.floor(y / mpp)), h - 1)
+    col = min(math.floor(x / mpp), w - 1)
+    row = h - 1 - min(math.floor(y / mpp), h - 1)
     return col, row

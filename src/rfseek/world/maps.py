@@ -52,11 +52,11 @@ def office_floor(
     - everything else (the rooms between aisles) is wall.
 
     With the defaults: 3 m aisles on a 0.5 m grid, 4 × 4 aisle crossings plus three spurs,
-    twelve room blocks and so twelve independent loops. The UAV starts at the south-west corner of the ring and the source sits at
-    the north-east corner, each at the cell centre nearest the aisles' crossing point on
-    the side away from the outer wall (0.25 m off the centre lines, since a 6-cell aisle
-    has its centre line on a cell edge), so that both are cell centres and the text export
-    round-trips exactly.
+    twelve room blocks and so twelve independent loops. The UAV starts at the south-west
+    corner of the ring and the source sits at the north-east corner, each at the cell centre
+    nearest the aisles' crossing point on the side away from the outer wall (0.25 m off the
+    centre lines, since a 6-cell aisle has its centre line on a cell edge), so that both are
+    cell centres and the text export round-trips exactly.
     """
     cell = check_positive("cell_m", cell_m, "m")
     a, w = aisle_m, wall_m
@@ -206,7 +206,7 @@ def builtin_names() -> tuple[str, ...]:
     return tuple(_BUILTINS)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def builtin_map(name: str) -> FloorPlan:
     """The built-in floor plan ``name``; ConfigError naming the built-ins if there is none."""
     try:

@@ -154,8 +154,8 @@ def _theta_star(
     best_ex = 0.0
     best_ey = 0.0
     heap = [(max(0.0, math.hypot(sx - tx, sy - ty) - r), start)]
-    s_ix = min(max(int(math.floor(sx / cell_m)), 0), nx - 1)
-    s_iy = min(max(int(math.floor(sy / cell_m)), 0), ny - 1)
+    s_ix = min(max(math.floor(sx / cell_m), 0), nx - 1)
+    s_iy = min(max(math.floor(sy / cell_m), 0), ny - 1)
     while len(heap) > 0:
         f, n = heapq.heappop(heap)
         if closed[n]:

@@ -1,0 +1,372 @@
+"""A Bayesian source localizer that plans its flight on the floor plan (beyond the paper).
+
+The navigator keeps a grid filter over the source position: one hypothesis per free block of
+about ``grid_m`` × ``grid_m`` on the floor plan (the centre of the block's free cell nearest
+its free centroid, prior weight ∝ its free area). It knows the channel's *model*
+(``spec.channel``: path loss, transmit power, fading statistics) but not the source position.
+
+Likelihood of one window average P̄ [dBm] under a hypothesised source c (MODEL.md §2–§3):
+
+    P̄ ~ Normal(P_tx − PL̄(c) + b(n_eff), σ²(n_eff) + σ_model²)
+
+- PL̄(c): the path loss averaged over the window's sample points (up to ``path_points`` of
+  them, evenly spaced along the flown leg: the UAV knows where it flew); for linear averaging
+  the dB of the mean linear gain instead.
+- n_eff = min(n, 1 + ℓ / ℓ_c): the effectively independent fades in the window, with ℓ the
+  distance over which the fade decorrelates (metres flown in the ``spatial`` domain, v·T_S in
+  the ``temporal`` one) and ℓ_c = ``decorrelation_wavelengths``·λ. The Rayleigh field's
+  autocorrelation J0(2πℓ/λ) first vanishes at 0.38 λ; the default 0.5 λ is conservative.
+- b, σ: the mean and standard deviation of the dB average of n_eff independent unit-power
+  Rayleigh fades: b = −2.51 dB, σ = 5.57 dB / √n_eff for the dB average (exact for n_eff = 1);
+  b = 10·log10(e)·(ψ(n) − ln n), σ = 10·log10(e)·√ψ′(n) for the linear average (the log of
+  a Gamma(n, 1/n) variable). No fading (``generator = none``): b = σ = 0.
+- σ_model: a floor for what the model leaves out (finite sum of sinusoids, fades revisited
+  when the UAV flies over the same spot, samples within ℓ_c treated as independent).
+
+``bayes-ptx`` does not know P_tx either: it is uniform on ``p_tx_range_dbm`` and, being an
+additive offset in dB, is marginalised analytically per hypothesis from the sufficient
+statistics S0 = Σ w, S1 = Σ w·r, S2 = Σ w·r² of the residuals r = P̄ − (−PL̄ + b),
+w = 1/σ²: log L(c) = −½ (S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0,
+s = S0^−½ (constants dropped).
+
+Planning: each epoch the navigator takes the most probable hypothesis (MAP) as its target,
+and flies the feasible heading whose end point has the smallest geodesic distance to it
+through free space (a distance field over the floor plan's cells, 8-connected, no corner
+cutting), plus a small penalty for end points it has already visited (so it never
+oscillates between two points). Feasible means the obstacle rule will fly it as chosen: the
+whole leg is free (``redraw``) or, with ``stop``, it covers at least a margin.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse, special
+from scipy.sparse import csgraph
+
+from rfseek.errors import ConfigError, check_nonnegative, check_positive
+from rfseek.world.geometry import free_distance, segment_blocked
+
+from .base import EpochResult, Navigator
+
+if TYPE_CHECKING:
+    from rfseek.engine.spec import EpisodeSpec
+    from rfseek.radio import Channel
+    from rfseek.world import FloorPlan
+
+__all__ = [
+    "BayesAgent",
+    "BayesNavigator",
+    "HypothesisGrid",
+    "fade_stats_db",
+    "geodesic_field",
+    "heading_moves",
+    "hypothesis_grid",
+]
+
+DB_PER_NEPER = 10.0 / math.log(10.0)  # 10·log10(e) [dB]
+N_HEADINGS = 8
+MIN_STEP_M = 1e-6  # a stop-rule move shorter than this counts as not moving [m]
+
+
+@functools.cache
+def _heading_vectors() -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The kernel's eight heading unit vectors (imported late: the engine imports agents)."""
+    from rfseek.engine.kernel import HEADING_UX, HEADING_UY
+
+    return HEADING_UX, HEADING_UY
+
+
+def heading_moves(
+    walls: npt.NDArray[np.bool_],
+    cell_m: float,
+    x_m: float,
+    y_m: float,
+    step_m: float,
+    *,
+    stop_rule: bool,
+    stop_margin_m: float,
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Where each heading would take the UAV if flown as chosen.
+
+    Returns (feasible (8,), end x (8,) [m], end y (8,) [m]). Under the paper's ``redraw``
+    rule a heading is feasible iff its whole leg of ``step_m`` is free (else the kernel would
+    re-draw it); under ``stop`` iff the UAV would move at least ``MIN_STEP_M`` before the wall.
+    """
+    ux, uy = _heading_vectors()
+    feasible = np.zeros(N_HEADINGS, dtype=np.bool_)
+    ex = np.empty(N_HEADINGS)
+    ey = np.empty(N_HEADINGS)
+    for a in range(N_HEADINGS):
+        if stop_rule:
+            reach = free_distance(walls, cell_m, x_m, y_m, ux[a], uy[a], step_m + stop_margin_m)
+            flown = max(0.0, min(step_m, reach - stop_margin_m))
+            feasible[a] = flown >= MIN_STEP_M
+        else:
+            flown = step_m
+            feasible[a] = not segment_blocked(
+                walls, cell_m, x_m, y_m, x_m + step_m * ux[a], y_m + step_m * uy[a]
+            )
+        ex[a] = x_m + flown * ux[a]
+        ey[a] = y_m + flown * uy[a]
+    return feasible, ex, ey
+
+
+@dataclass(frozen=True, eq=False)
+class HypothesisGrid:
+    """Candidate source positions on a floor plan and its free-space graph.
+
+    Attributes:
+        xy_m: (K, 2) candidate positions [m] (free cell centres).
+        cell_index: (K,) flat fine-cell index (iy·nx + ix) of each candidate.
+        log_prior: (K,) log prior weight (∝ free area of the candidate's block).
+        block_of_cell: (ny·nx,) candidate of each fine cell (−1 on walls).
+        graph: (ny·nx, ny·nx) sparse 8-connected free-cell graph, edge weights [m].
+    """
+
+    xy_m: npt.NDArray[np.float64]
+    cell_index: npt.NDArray[np.int64]
+    log_prior: npt.NDArray[np.float64]
+    block_of_cell: npt.NDArray[np.int64]
+    graph: sparse.csr_array
+
+
+def _free_graph(walls: npt.NDArray[np.bool_], cell_m: float) -> sparse.csr_array:
+    """8-connected graph of free cells; a diagonal edge needs both side cells free [m]."""
+    ny, nx = walls.shape
+    free = ~walls
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows: list[npt.NDArray[np.int64]] = []
+    cols: list[npt.NDArray[np.int64]] = []
+    weights: list[npt.NDArray[np.float64]] = []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        ys = slice(0, ny - dy)
+        xs = slice(max(0, -dx), nx - max(0, dx))
+        ys2 = slice(dy, ny)
+        xs2 = slice(max(0, dx), nx + min(0, dx))
+        ok = free[ys, xs] & free[ys2, xs2]
+        if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
+            ok &= free[ys, xs2] & free[ys2, xs]
+        a = idx[ys, xs][ok]
+        b = idx[ys2, xs2][ok]
+        w = np.full(a.shape[0], cell_m * math.hypot(dx, dy))
+        rows += [a, b]
+        cols += [b, a]
+        weights += [w, w]
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    return sparse.csr_array((np.concatenate(weights), (r, c)), shape=(ny * nx, ny * nx))
+
+
+@functools.lru_cache(maxsize=16)
+def hypothesis_grid(plan: FloorPlan, grid_m: float) -> HypothesisGrid:
+    """The candidate grid of ``plan`` with blocks of about ``grid_m`` [m] (cached)."""
+    walls = np.asarray(plan.walls)
+    ny, nx = walls.shape
+    cell = plan.cell_m
+    k = max(1, round(grid_m / cell))
+    iy, ix = np.nonzero(~walls)
+    block = (iy // k) * (-(-nx // k)) + ix // k
+    uniq, inverse, counts = np.unique(block, return_inverse=True, return_counts=True)
+    cx = np.bincount(inverse, weights=ix + 0.5) / counts
+    cy = np.bincount(inverse, weights=iy + 0.5) / counts
+    # The free cell of each block nearest the block's free centroid.
+    d2 = (ix + 0.5 - cx[inverse]) ** 2 + (iy + 0.5 - cy[inverse]) ** 2
+    order = np.lexsort((d2, inverse))
+    first = order[np.searchsorted(inverse[order], np.arange(uniq.shape[0]))]
+    cell_index = (iy[first] * nx + ix[first]).astype(np.int64)
+    xy = np.column_stack(((ix[first] + 0.5) * cell, (iy[first] + 0.5) * cell))
+    block_of_cell = np.full(ny * nx, -1, dtype=np.int64)
+    block_of_cell[iy * nx + ix] = inverse
+    for arr in (xy, cell_index, block_of_cell):
+        arr.setflags(write=False)
+    log_prior = np.log(counts / counts.sum())
+    log_prior.setflags(write=False)
+    return HypothesisGrid(xy, cell_index, log_prior, block_of_cell, _free_graph(walls, cell))
+
+
+@functools.lru_cache(maxsize=4096)
+def geodesic_field(plan: FloorPlan, grid_m: float, target_cell: int) -> npt.NDArray[np.float64]:
+    """(ny·nx,) shortest distance [m] through free cells to cell ``target_cell`` (cached)."""
+    grid = hypothesis_grid(plan, grid_m)
+    dist = np.asarray(csgraph.dijkstra(grid.graph, directed=False, indices=target_cell))
+    dist.setflags(write=False)
+    return dist
+
+
+def fade_stats_db(channel: Channel, n_eff: float) -> tuple[float, float]:
+    """Mean and std [dB] of the window average of n_eff independent unit-power fades."""
+    if channel.fading.generator == "none":
+        return 0.0, 0.0
+    if channel.average == "linear":
+        mean = DB_PER_NEPER * (float(special.digamma(n_eff)) - math.log(n_eff))
+        return mean, DB_PER_NEPER * math.sqrt(float(special.polygamma(1, n_eff)))
+    mean1 = -DB_PER_NEPER * float(np.euler_gamma)  # −2.51 dB
+    std1 = DB_PER_NEPER * math.pi / math.sqrt(6.0)  # 5.57 dB
+    return mean1, std1 / math.sqrt(n_eff)
+
+
+@dataclass(frozen=True)
+class BayesAgent:
+    """Parameters of the Bayesian source localizer (``bayes``; ``bayes-ptx`` with P_tx unknown).
+
+    Args:
+        estimate_p_tx: False: P_tx is known (``spec.channel.p_tx_dbm``); True: it is unknown,
+            uniform on ``p_tx_range_dbm``, and marginalised analytically.
+        p_tx_range_dbm: the prior range of the unknown P_tx [dBm].
+        grid_m: spacing of the source hypotheses [m] (rounded to whole map cells).
+        decorrelation_wavelengths: ℓ_c / λ, the flown distance per independent fade
+            (0.5: conservative beside J0's first zero at 0.38).
+        model_sigma_db: σ_model, added in quadrature to the fade's spread [dB] (*assumed*).
+        path_points: most path points per window for the mean path loss.
+        revisit_penalty: extra cost per earlier visit of an end point's block, in steps [-].
+    """
+
+    estimate_p_tx: bool = False
+    p_tx_range_dbm: tuple[float, float] = (-20.0, 20.0)
+    grid_m: float = 1.0
+    decorrelation_wavelengths: float = 0.5
+    model_sigma_db: float = 1.0
+    path_points: int = 8
+    revisit_penalty: float = 0.5
+
+    def __post_init__(self) -> None:
+        lo, hi = (float(v) for v in self.p_tx_range_dbm)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ConfigError(f"p_tx_range_dbm must be (low, high) with low < high, got {lo, hi}")
+        check_positive("grid_m", self.grid_m, "m")
+        check_positive("decorrelation_wavelengths", self.decorrelation_wavelengths)
+        check_nonnegative("model_sigma_db", self.model_sigma_db, "dB")
+        check_nonnegative("revisit_penalty", self.revisit_penalty)
+        if int(self.path_points) != self.path_points or self.path_points < 1:
+            raise ConfigError(f"path_points must be an integer >= 1, got {self.path_points!r}")
+
+    @property
+    def label(self) -> str:
+        """Short name: the registry name."""
+        return "bayes-ptx" if self.estimate_p_tx else "bayes"
+
+    def navigator(self, spec: EpisodeSpec, rng: np.random.Generator) -> BayesNavigator:
+        """A fresh filter with a uniform prior over the free space of ``spec.plan``."""
+        return BayesNavigator(self, spec)
+
+
+class BayesNavigator(Navigator):
+    """One episode of the Bayesian localizer: the grid filter and the planner."""
+
+    def __init__(self, params: BayesAgent, spec: EpisodeSpec) -> None:
+        self.params = params
+        self.spec = spec
+        self.grid = hypothesis_grid(spec.plan, params.grid_m)
+        self.walls = np.asarray(spec.plan.walls)
+        self.x_m, self.y_m = spec.plan.start_m
+        k = self.grid.xy_m.shape[0]
+        # Sufficient statistics of the weighted residuals r = P̄ − (−PL̄ + b) per hypothesis.
+        self.s0 = 0.0
+        self.s1 = np.zeros(k)
+        self.s2 = np.zeros(k)
+        self.visits: dict[int, int] = {}
+        self.epochs = 0
+        ch = spec.channel
+        self.decorrelation_m = params.decorrelation_wavelengths * ch.fading.wavelength_m
+        self.p_tx_dbm = float(ch.p_tx_dbm)
+
+    # -- the filter ---------------------------------------------------------------------
+
+    def log_posterior(self) -> npt.NDArray[np.float64]:
+        """(K,) log posterior of the hypotheses, normalised (log Σ exp = 0)."""
+        if self.s0 == 0.0:
+            log_l = np.zeros_like(self.s1)
+        elif self.params.estimate_p_tx:
+            lo, hi = self.params.p_tx_range_dbm
+            m = self.s1 / self.s0
+            s = 1.0 / math.sqrt(self.s0)
+            mass = special.ndtr((hi - m) / s) - special.ndtr((lo - m) / s)
+            log_l = -0.5 * (self.s2 - self.s1 * m) + np.log(np.maximum(mass, 1e-300))
+        else:
+            p = self.p_tx_dbm
+            log_l = -0.5 * (self.s2 - 2.0 * p * self.s1 + p * p * self.s0)
+        log_p = log_l + self.grid.log_prior
+        return np.asarray(log_p - special.logsumexp(log_p))
+
+    def posterior(self) -> npt.NDArray[np.float64]:
+        """(K,) posterior probability of each hypothesis (``grid.xy_m``)."""
+        return np.exp(self.log_posterior())
+
+    def _mean_pathloss_db(self, x0: float, y0: float, r: EpochResult) -> npt.NDArray[np.float64]:
+        """(K,) the window's path loss averaged over its sample points, per hypothesis [dB]."""
+        spec = self.spec
+        n = spec.n_samples
+        m = min(n, int(self.params.path_points))
+        i = np.linspace(1.0, n, m).round()  # sample numbers 1..n
+        along = np.minimum(i * (spec.step_m / n), r.flown_m)  # (m,) [m]
+        ux, uy = _heading_vectors()
+        px = x0 + along * ux[r.heading_flown]
+        py = y0 + along * uy[r.heading_flown]
+        d = np.hypot(self.grid.xy_m[:, :1] - px, self.grid.xy_m[:, 1:] - py)  # (K, m)
+        loss = spec.channel.pathloss.loss_db(d)
+        if spec.channel.average == "linear":
+            return np.asarray(-10.0 * np.log10(np.mean(10.0 ** (-loss / 10.0), axis=1)))
+        return np.asarray(loss.mean(axis=1))
+
+    def _update(self, x0: float, y0: float, r: EpochResult) -> None:
+        spec = self.spec
+        travelled = r.flown_m if spec.channel.fading.domain == "spatial" else spec.step_m
+        n_eff = min(float(spec.n_samples), 1.0 + travelled / self.decorrelation_m)
+        bias, fade_sd = fade_stats_db(spec.channel, n_eff)
+        w = 1.0 / (fade_sd**2 + self.params.model_sigma_db**2)
+        if not math.isfinite(w):
+            raise ConfigError("bayes: model_sigma_db must be > 0 when the fading is 'none'")
+        resid = r.rss_avg_dbm - (bias - self._mean_pathloss_db(x0, y0, r))
+        self.s0 += w
+        self.s1 += w * resid
+        self.s2 += w * resid * resid
+
+    def observe(self, result: EpochResult, rng: np.random.Generator) -> None:
+        """Fold the window average into the posterior and move to the reported position."""
+        self._update(self.x_m, self.y_m, result)
+        self.x_m, self.y_m = result.x_m, result.y_m
+        self.epochs += 1
+        block = self._block_at(self.x_m, self.y_m)
+        self.visits[block] = self.visits.get(block, 0) + 1
+
+    # -- the planner --------------------------------------------------------------------
+
+    def _block_at(self, x_m: float, y_m: float) -> int:
+        nx = self.walls.shape[1]
+        cell = self.spec.plan.cell_m
+        ix = min(max(int(x_m / cell), 0), nx - 1)
+        iy = min(max(int(y_m / cell), 0), self.walls.shape[0] - 1)
+        return int(self.grid.block_of_cell[iy * nx + ix])
+
+    def target(self) -> int:
+        """Index of the hypothesis the navigator heads for (the MAP)."""
+        return int(np.argmax(self.log_posterior()))
+
+    def choose(self, rng: np.random.Generator) -> int:
+        """The feasible heading that brings the UAV closest to the MAP source through free space."""
+        spec = self.spec
+        plan = spec.plan
+        goal = self.grid.cell_index[self.target()]
+        field = geodesic_field(plan, self.params.grid_m, int(goal))
+        feasible, ex, ey = heading_moves(
+            self.walls, plan.cell_m, self.x_m, self.y_m, spec.step_m,
+            stop_rule=spec.obstacle_rule == "stop", stop_margin_m=spec.stop_margin_m,
+        )  # fmt: skip
+        if not feasible.any():
+            return int(rng.integers(0, N_HEADINGS))
+        nx = self.walls.shape[1]
+        cost = np.full(N_HEADINGS, np.inf)
+        for a in np.flatnonzero(feasible):
+            ix = min(int(ex[a] / plan.cell_m), nx - 1)
+            iy = min(int(ey[a] / plan.cell_m), self.walls.shape[0] - 1)
+            cell = iy * nx + ix
+            seen = self.visits.get(int(self.grid.block_of_cell[cell]), 0)
+            cost[a] = field[cell] + self.params.revisit_penalty * spec.step_m * seen
+        best = np.flatnonzero(cost <= cost.min() + 1e-9)
+        return int(best[0] if best.shape[0] == 1 else rng.choice(best))

@@ -1,0 +1,185 @@
+"""``rfseek sweep``, ``rfseek config show`` and ``rfseek reproduce``: sweeps into a store."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+import threading
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Literal, cast
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from rfseek.errors import ConfigError
+
+from ._app import app
+
+if TYPE_CHECKING:
+    from rfseek.experiments import SweepConfig
+
+config_app = typer.Typer(help="Sweep configs: show the built-in presets as TOML.")
+app.add_typer(config_app, name="config")
+
+OutDirOpt = Annotated[Path, typer.Option("--out", help="Sweep folder (created if needed).")]
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option("--workers", help="Threads per cell (local: default all cores; dask: 1)."),
+]
+
+
+class _Bar:
+    """One rich progress bar over the whole sweep (total = all episodes)."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.task: TaskID | None = None
+        self.lock = threading.Lock()
+
+    def start(self, total_episodes: int, done_episodes: int) -> None:
+        self.task = self.progress.add_task("sweep", total=total_episodes)
+        self.progress.update(self.task, completed=done_episodes)
+
+    def cell(self, cell_id: str) -> None:
+        if self.task is not None:
+            self.progress.update(self.task, description=escape(cell_id))
+
+    def advance(self, episodes: int) -> None:
+        if self.task is not None:
+            self.progress.advance(self.task, episodes)
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        "left",
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
+
+
+def _resume_hint(argv: list[str], add_resume: bool) -> str:
+    args = list(argv)
+    if add_resume and "--resume" not in args:
+        args.append("--resume")
+    return "rfseek " + " ".join(shlex.quote(a) for a in args)
+
+
+def _load(config: str) -> SweepConfig:
+    """A config file, or a preset by name."""
+    from rfseek.experiments import load_config, preset, preset_names
+
+    path = Path(config)
+    if not path.exists() and config in preset_names():
+        return preset(config)
+    if not path.exists() and "." not in config and "/" not in config:
+        preset(config)  # raises, naming the presets
+    return load_config(path)
+
+
+@app.command("sweep")
+def sweep_command(
+    config: Annotated[str, typer.Argument(help="A sweep config (.toml) or a preset name.")],
+    out: OutDirOpt,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue a sweep: skip the stored cells.")
+    ] = False,
+    workers: WorkersOpt = None,
+    backend: Annotated[str, typer.Option("--backend", help="local or dask.")] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option("--address", help="Dask scheduler tcp://HOST:PORT (default: local)."),
+    ] = None,
+) -> None:
+    """Run every navigator × speed × window cell of a sweep into a result folder."""
+    from rfseek.experiments import run_sweep
+
+    cfg = _load(config)
+    if backend not in ("local", "dask"):
+        raise ConfigError(f"--backend must be local or dask, got {backend!r}")
+    chosen = cast(Literal["local", "dask"], backend)
+    console = Console()
+    console.print(
+        f"sweep {escape(cfg.name)}: {cfg.n_cells} cells × {cfg.episodes} episodes "
+        f"→ {escape(str(out))}"
+    )
+    with _progress(console) as progress:
+        try:
+            outcome = run_sweep(
+                cfg, out, resume=resume, workers=workers, backend=chosen,
+                address=address, monitor=_Bar(progress),
+            )  # fmt: skip
+        except KeyboardInterrupt:
+            progress.stop()
+            _interrupted(console, out, sys.argv[1:], add_resume=True)
+    console.print(
+        f"{len(outcome.ran)} cells run, {len(outcome.skipped)} already stored; "
+        f"summary: {escape(str(out / 'summary.csv'))}"
+    )
+
+
+def _interrupted(console: Console, out: Path, argv: list[str], *, add_resume: bool) -> None:
+    """Say what was kept and how to go on; exit with the SIGINT status."""
+    from rfseek.experiments.store import CELLS_DIR
+
+    cells = out / CELLS_DIR
+    kept = len(list(cells.glob("*.csv"))) if cells.is_dir() else 0
+    console.print(
+        f"[bold yellow]interrupted:[/] {kept} finished cells kept in {escape(str(out))}; "
+        f"resume with:\n  {escape(_resume_hint(argv, add_resume))}"
+    )
+    raise typer.Exit(130)
+
+
+@config_app.command("show")
+def show_command(
+    name: Annotated[str, typer.Argument(help="Preset name (paper, quick) or a .toml file.")],
+) -> None:
+    """Print a preset (or a checked config file) as TOML, every default written out."""
+    from rfseek.experiments import dumps_config
+
+    typer.echo(dumps_config(_load(name)), nl=False)
+
+
+@app.command("reproduce")
+def reproduce_command(
+    out: OutDirOpt,
+    episodes: Annotated[
+        int | None, typer.Option("--episodes", help="Episodes per cell (default: the preset's).")
+    ] = None,
+    preset_name: Annotated[str, typer.Option("--preset", help="paper or quick.")] = "paper",
+    workers: WorkersOpt = None,
+    t_max_s: Annotated[
+        float | None, typer.Option("--t-max-s", hidden=True, help="Override T_max [s] (tests).")
+    ] = None,
+) -> None:
+    """Run the paper's sweep (resumable) and write Fig. 2, Fig. 4a–c and report.md."""
+    from rfseek.experiments.reproduce import reproduce, reproduce_config
+
+    cfg = reproduce_config(preset_name, episodes=episodes, t_max_s=t_max_s)
+    console = Console()
+    console.print(
+        f"reproduce {escape(cfg.name)}: {cfg.n_cells} cells × {cfg.episodes} episodes "
+        f"→ {escape(str(out))}"
+    )
+    with _progress(console) as progress:
+        try:
+            written = reproduce(cfg, out, workers=workers, monitor=_Bar(progress))
+        except KeyboardInterrupt:
+            progress.stop()
+            _interrupted(console, out, sys.argv[1:], add_resume=False)
+    for path in written:
+        console.print(f"wrote {escape(str(path))}")

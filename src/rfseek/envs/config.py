@@ -1,0 +1,178 @@
+"""What the single and the vector environment share: their episode spec, spaces and options."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from rfseek.agents import make_agent
+from rfseek.engine.kernel import N_HEADINGS, TIME_EPS_S
+from rfseek.engine.spec import EpisodeSpec
+from rfseek.errors import ConfigError, RfseekError, check_choice
+from rfseek.radio import Channel
+from rfseek.world import FloorPlan, load_map
+
+__all__ = [
+    "N_STATES",
+    "OBSERVATIONS",
+    "RESET_OPTIONS",
+    "RSS_ABOVE_TX_DB",
+    "RSS_BELOW_TX_DB",
+    "action_space",
+    "box_bounds",
+    "box_observation",
+    "build_spec",
+    "check_render_mode",
+    "fresh_root_seed",
+    "observation_space",
+    "plan_with_endpoints",
+    "reset_plan",
+]
+
+OBSERVATIONS = ("discrete", "box")
+N_STATES = 10  # Table 1 states s = 1..10, observed 0-based
+RESET_OPTIONS = ("start_m", "source_m")
+# The box observation's RSS bound [dB] relative to P_tx: the strongest reading (1 m from the
+# source, a +15 dB constructive peak of 32 sinusoids) is about P_tx − 0.3 dB; a window hovering
+# in a deep null can sink far, but not in practice below P_tx − 200 dB.
+RSS_BELOW_TX_DB = 200.0
+RSS_ABOVE_TX_DB = 30.0
+
+
+def build_spec(
+    plan: str | os.PathLike[str] | FloorPlan,
+    *,
+    speed_mps: float,
+    window_s: float,
+    channel: Channel | None,
+    obstacle_rule: str,
+    stop_margin_m: float,
+    success: str,
+    success_radius_m: float,
+    t_max_s: float,
+    start_m: tuple[float, float] | None,
+    source_m: tuple[float, float] | None,
+) -> EpisodeSpec:
+    """The episode spec an environment runs; its agent fields are unused (the user is the agent)."""
+    if isinstance(plan, FloorPlan):
+        floor = plan
+    elif isinstance(plan, str | os.PathLike):
+        floor = load_map(plan)
+    else:
+        raise ConfigError(
+            f"plan must be a built-in map name, a path to a map file or a FloorPlan, "
+            f"got {type(plan).__name__}"
+        )
+    floor = plan_with_endpoints(floor, start_m, source_m, what="constructor")
+    if channel is not None and not isinstance(channel, Channel):
+        raise ConfigError(f"channel must be an rfseek.radio.Channel, got {type(channel).__name__}")
+    spec = EpisodeSpec(
+        plan=floor,
+        agent=make_agent("random-walk"),
+        channel=channel if channel is not None else Channel(),
+        speed_mps=speed_mps,
+        window_s=window_s,
+        obstacle_rule=obstacle_rule,
+        stop_margin_m=stop_margin_m,
+        success=success,
+        success_radius_m=success_radius_m,
+        t_max_s=t_max_s,
+    )
+    if not spec.window_s < spec.t_max_s - TIME_EPS_S:
+        raise ConfigError(
+            f"t_max_s ({spec.t_max_s} s) must be longer than one window ({spec.window_s} s): "
+            "the reset flies the first window, so no step would be left; raise t_max_s"
+        )
+    return spec
+
+
+def plan_with_endpoints(
+    plan: FloorPlan,
+    start_m: object | None,
+    source_m: object | None,
+    *,
+    what: str,
+) -> FloorPlan:
+    """``plan`` with its start and/or source moved, checked by FloorPlan (free, inside, linked)."""
+    if start_m is None and source_m is None:
+        return plan
+    changes: dict[str, Any] = {}
+    if start_m is not None:
+        changes["start_m"] = start_m
+    if source_m is not None:
+        changes["source_m"] = source_m
+    try:
+        return dataclasses.replace(plan, **changes)
+    except RfseekError as exc:
+        raise type(exc)(f"{what} {', '.join(changes)}: {exc}") from None
+
+
+def reset_plan(plan: FloorPlan, options: Mapping[str, Any] | None) -> FloorPlan:
+    """The floor plan of one episode: ``plan`` with ``options`` ``start_m``/``source_m`` applied."""
+    if not options:
+        return plan
+    if not isinstance(options, Mapping):
+        raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
+    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if unknown:
+        raise ConfigError(
+            f"unknown reset option(s) {', '.join(map(repr, unknown))}; "
+            f"valid: {', '.join(RESET_OPTIONS)} (each an (x, y) pair [m])"
+        )
+    return plan_with_endpoints(
+        plan, options.get("start_m"), options.get("source_m"), what="reset option"
+    )
+
+
+def action_space() -> spaces.Discrete:
+    """Eight headings a·45° counter-clockwise from east."""
+    return spaces.Discrete(N_HEADINGS)
+
+
+def box_bounds(spec: EpisodeSpec) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+    """Bounds of the box observation [P̄ dBm, last reward dB], shape (2,) each."""
+    p_tx = float(spec.channel.p_tx_dbm)
+    span = RSS_BELOW_TX_DB + RSS_ABOVE_TX_DB
+    low = np.array([p_tx - RSS_BELOW_TX_DB, -span], dtype=np.float32)
+    high = np.array([p_tx + RSS_ABOVE_TX_DB, span], dtype=np.float32)
+    return low, high
+
+
+def observation_space(observation: str, spec: EpisodeSpec) -> spaces.Space[Any]:
+    """``Discrete(10)`` (Table 1 state, 0-based) or ``Box`` [P̄ dBm, last reward dB] float32."""
+    check_choice("observation", observation, OBSERVATIONS)
+    if observation == "discrete":
+        return spaces.Discrete(N_STATES)
+    low, high = box_bounds(spec)
+    return spaces.Box(low=low, high=high, dtype=np.float32)
+
+
+def box_observation(
+    mean_dbm: npt.ArrayLike,
+    reward_db: npt.ArrayLike,
+    low: npt.NDArray[np.float32],
+    high: npt.NDArray[np.float32],
+) -> npt.NDArray[np.float32]:
+    """[P̄, r] clipped into the box, float32; shape (..., 2) for inputs of shape (...)."""
+    obs = np.stack([np.asarray(mean_dbm, np.float64), np.asarray(reward_db, np.float64)], -1)
+    return np.clip(obs, low, high).astype(np.float32)
+
+
+def check_render_mode(render_mode: str | None, modes: list[str]) -> str | None:
+    """``render_mode`` if it is None or one of ``modes``, else ConfigError."""
+    if render_mode is not None and render_mode not in modes:
+        raise ConfigError(
+            f"render_mode must be None or one of {', '.join(modes)}; got {render_mode!r}"
+        )
+    return render_mode
+
+
+def fresh_root_seed() -> int:
+    """A root seed from the operating system's entropy (for a reset without a seed)."""
+    return int(np.random.SeedSequence().entropy) % (1 << 63)  # type: ignore[arg-type]

@@ -1,0 +1,273 @@
+"""The native vector environment of ``RfSeek-v0``: every sub-environment in one compiled loop."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numba.typed import List as TypedList
+
+from rfseek.engine.batch import episode_rng
+from rfseek.engine.spec import EpisodeSpec
+from rfseek.errors import ConfigError
+from rfseek.radio import Channel
+from rfseek.world import FloorPlan
+
+from . import config
+from .kernels import step_batch
+
+__all__ = ["RfSeekVectorEnv"]
+
+# (observations, rewards (n,), terminations (n,), truncations (n,), infos)
+VecStep = tuple[
+    Any, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]
+]
+
+INFO_KEYS = (
+    "x_m",
+    "y_m",
+    "distance_m",
+    "time_s",
+    "rss_dbm",
+    "state",
+    "samples_dbm",
+    "heading_chosen",
+    "heading_flown",
+    "redraws",
+    "flown_m",
+    "reached_source",
+)
+
+
+class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
+    """``num_envs`` independent ``RfSeek-v0`` episodes stepped together by one compiled loop.
+
+    Created by ``gymnasium.make_vec("RfSeek-v0", num_envs=n,
+    vectorization_mode="vector_entry_point", **kwargs)`` with the single environment's
+    keyword arguments (see ``RfSeekEnv``; ``render_mode`` must be None). Each step calls
+    ``rfseek.envs.kernels.step_batch``, which runs the engine's ``epoch`` kernel for every
+    sub-environment: no physics of its own, and no Python per sub-environment except at
+    episode starts (drawing a fading field).
+
+    Spaces: ``single_action_space`` ``Discrete(8)``, ``action_space`` ``MultiDiscrete([8] * n)``;
+    observations as the single env's, batched (``MultiDiscrete([10] * n)`` int64 or a
+    ``(n, 2)`` float32 box). Rewards float64 (n,), terminations and truncations bool (n,).
+
+    Info: the single env's keys, each an array with a leading ``num_envs`` axis
+    (``samples_dbm`` is (n, samples per window)), with Gymnasium's ``_key`` masks (all True:
+    every sub-environment reports every key at every step).
+
+    Autoreset: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default, as ``SyncVectorEnv``): the
+    step after a sub-environment terminates or truncates ignores its action and starts its
+    next episode instead, returning the new episode's first observation and info with reward
+    0 and neither flag set.
+
+    Seeding, exactly as ``SyncVectorEnv`` over the single env: ``reset(seed=s)`` gives
+    sub-environment i root seed ``s + i`` (a list gives one seed each), and its k-th episode
+    since then is ``RfSeekEnv``'s episode k under root ``s + i`` (``episode_rng(s + i, k)``),
+    autoresets included; so this and ``SyncVectorEnv`` give the same numbers to the last bit.
+    ``reset`` takes ``options={"reset_mask": mask}`` (a bool (n,) array) to reset only some
+    sub-environments; per-episode ``start_m``/``source_m`` options are not supported (give
+    them to the constructor).
+    """
+
+    # Gymnasium declares ``metadata`` a plain class attribute; a ClassVar would clash with it.
+    metadata: dict[str, Any] = {  # noqa: RUF012
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        plan: str | os.PathLike[str] | FloorPlan = "office-120x75",
+        *,
+        speed_mps: float = 1.0,
+        window_s: float = 1.0,
+        channel: Channel | None = None,
+        obstacle_rule: str = "redraw",
+        stop_margin_m: float = 0.05,
+        success: str = "state",
+        success_radius_m: float = 5.0,
+        t_max_s: float = 3600.0,
+        observation: str = "discrete",
+        start_m: tuple[float, float] | None = None,
+        source_m: tuple[float, float] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if num_envs < 1:
+            raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None:
+            raise ConfigError(
+                "the native vector env does not render; use render_mode=None, or "
+                "make_vec(..., vectorization_mode='sync') to render each sub-environment"
+            )
+        self.num_envs = int(num_envs)
+        self.render_mode = None
+        self._spec = config.build_spec(
+            plan,
+            speed_mps=speed_mps,
+            window_s=window_s,
+            channel=channel,
+            obstacle_rule=obstacle_rule,
+            stop_margin_m=stop_margin_m,
+            success=success,
+            success_radius_m=success_radius_m,
+            t_max_s=t_max_s,
+            start_m=start_m,
+            source_m=source_m,
+        )
+        self.observation_kind = observation
+        self.single_observation_space = config.observation_space(observation, self._spec)
+        self.single_action_space = config.action_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._box_low, self._box_high = config.box_bounds(self._spec)
+        self._params = self._spec.kernel_params()
+        n = self.num_envs
+        n_waves = self._spec.channel.fading.draw(np.random.default_rng(0)).table.shape[1]
+        self._tables = np.zeros((n, 4, n_waves))  # (n_envs, 4, M) fading fields
+        self._scratch = np.empty((4, n_waves))
+        self._roots: list[int | None] = [None] * n  # root seed of each sub-environment
+        self._episodes = [0] * n  # index of its current episode under that root
+        self._rng_refs: list[np.random.Generator] = [np.random.default_rng(0)] * n
+        self._rngs = TypedList(self._rng_refs)
+        # Per sub-environment state, (n_envs,) each.
+        self._x = np.zeros(n)
+        self._y = np.zeros(n)
+        self._t = np.zeros(n)
+        self._mean = np.zeros(n)
+        self._state = np.zeros(n, dtype=np.int64)
+        self._reward = np.zeros(n)  # last reward [dB], 0 after an episode start
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._started = False
+
+    @property
+    def episode_spec(self) -> EpisodeSpec:
+        """The engine's spec every sub-environment runs."""
+        return self._spec
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[Any, dict[str, Any]]:
+        """Start a new episode in every sub-environment (or those in ``options["reset_mask"]``)."""
+        n = self.num_envs
+        mask = np.ones(n, dtype=np.bool_)
+        if options:
+            extra = sorted(set(options) - {"reset_mask"})
+            if extra:
+                raise ConfigError(
+                    f"the vector env takes only the reset option 'reset_mask', got "
+                    f"{', '.join(map(repr, extra))}; give start_m/source_m to the constructor"
+                )
+            mask = np.asarray(options["reset_mask"])
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ConfigError(
+                    f"reset_mask must be a bool array of shape ({n},) with a True value"
+                )
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, int | np.integer):
+            super().reset(seed=int(seed))
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ConfigError(f"reset got {len(seeds)} seeds for {n} sub-environments")
+        if not self._started and not mask.all():
+            raise ConfigError("the first reset must reset every sub-environment")
+        for i in np.flatnonzero(mask):
+            self._new_episode(int(i), seeds[i])
+        self._started = True
+        self._autoreset[mask] = False
+        obs, _, _, _, info = self._run(np.zeros(n, dtype=np.int64), active=mask, restart=mask)
+        return obs, info
+
+    def step(self, actions: npt.ArrayLike) -> VecStep:
+        """Step every sub-environment (NEXT_STEP autoreset: see the class doc)."""
+        if not self._started:
+            raise ConfigError("call reset() before step()")
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
+            raise ConfigError(
+                f"actions must be an integer array of shape ({self.num_envs},), got "
+                f"{a.dtype} {a.shape}"
+            )
+        if a.min() < 0 or a.max() > 7:
+            raise ConfigError("actions must be headings 0..7")
+        restart = self._autoreset.copy()
+        for i in np.flatnonzero(restart):  # Python per sub-environment only at episode starts
+            self._new_episode(int(i), None)
+        active = np.ones(self.num_envs, dtype=np.bool_)
+        obs, reward, terminated, truncated, info = self._run(a.astype(np.int64), active, restart)
+        self._autoreset = terminated | truncated
+        return obs, reward, terminated, truncated, info
+
+    def _new_episode(self, i: int, seed: int | None) -> None:
+        """Sub-environment i's next episode generator and fading field (as RfSeekEnv.reset)."""
+        root = self._roots[i]
+        if seed is not None:
+            root, self._episodes[i] = int(seed), 0
+        elif root is None:
+            root, self._episodes[i] = config.fresh_root_seed(), 0
+        else:
+            self._episodes[i] += 1
+        self._roots[i] = root
+        rng = episode_rng(root, self._episodes[i])
+        self._tables[i] = self._spec.channel.fading.draw(rng).table
+        self._rng_refs[i] = rng  # keeps the generator alive beside the typed list's handle
+        self._rngs[i] = rng
+
+    def _run(
+        self,
+        actions: npt.NDArray[np.int64],
+        active: npt.NDArray[np.bool_],
+        restart: npt.NDArray[np.bool_],
+    ) -> VecStep:
+        n = self.num_envs
+        samples = np.zeros((n, self._spec.n_samples))
+        chosen = np.zeros(n, dtype=np.int64)
+        flown_heading = np.zeros(n, dtype=np.int64)
+        flown = np.zeros(n)
+        redraws = np.zeros(n, dtype=np.int64)
+        reward = np.zeros(n)
+        terminated = np.zeros(n, dtype=np.bool_)
+        truncated = np.zeros(n, dtype=np.bool_)
+        reached = np.zeros(n, dtype=np.bool_)
+        step_batch(
+            self._params, self._tables, self._rngs, self._scratch, actions, active, restart,
+            self._x, self._y, self._t, self._mean, self._state, samples,
+            chosen, flown_heading, flown, redraws, reward, terminated, truncated, reached,
+        )  # fmt: skip
+        self._reward[active] = reward[active]
+        sx, sy = self._spec.plan.source_m
+        info: dict[str, Any] = {
+            "x_m": self._x.copy(),
+            "y_m": self._y.copy(),
+            "distance_m": np.hypot(self._x - sx, self._y - sy),
+            "time_s": self._t.copy(),
+            "rss_dbm": self._mean.copy(),
+            "state": self._state.copy(),
+            "samples_dbm": samples,
+            "heading_chosen": chosen,
+            "heading_flown": flown_heading,
+            "redraws": redraws,
+            "flown_m": flown,
+            "reached_source": reached,
+        }
+        for key in INFO_KEYS:
+            info[f"_{key}"] = active.copy()
+        if self.observation_kind == "discrete":
+            obs: Any = self._state.copy()
+        else:
+            obs = config.box_observation(self._mean, self._reward, self._box_low, self._box_high)
+        return obs, reward, terminated, truncated, info

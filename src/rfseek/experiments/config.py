@@ -1,0 +1,582 @@
+"""Sweep configurations: a TOML file, validated once at load, then a grid of episode specs.
+
+A sweep runs every navigator at every speed and window (one *cell* each) for ``episodes``
+episodes. The file, with every key (defaults shown; ``navigators``, ``speeds_mps``,
+``windows_s`` and ``episodes`` are required)::
+
+    name = "sweep"                 # a label for the sweep
+    episodes = 100                 # episodes per cell
+    seed = 0                       # root seed of every episode
+    speeds_mps = [1.0, 2.0, 4.0]   # UAV speeds v [m/s]
+    windows_s = [0.5, 1.0]         # averaging windows T_S [s]
+
+    [map]
+    name = "office-120x75"         # built-in name or a .txt/.png file
+    # cell_m, start_m = [x, y], source_m = [x, y]   (files only)
+
+    [channel]                      # MODEL.md §2
+    p_tx_dbm = 0.0
+    pathloss = "3gpp-36.814"
+    carrier_hz = 2.4e9
+    generator = "sos"
+    domain = "spatial"
+    n_sinusoids = 32
+    k_factor = 0.0
+    sample_rate_hz = 100.0
+    average = "db"
+
+    [episode]                      # MODEL.md §3, §5
+    obstacle_rule = "redraw"
+    success = "state"
+    success_radius_m = 5.0
+    t_max_s = 3600.0
+    stop_margin_m = 0.05
+
+    [[navigators]]                 # one table per navigator
+    name = "q-fixed"               # an agent registry name
+    label = "q-fixed-alpha1"       # optional, unique; names the cells
+    alpha = 1.0                    # optional overrides of the agent's parameters
+
+Unknown keys are refused with the closest valid name; out-of-range values name the field,
+its unit and the allowed range. Every problem becomes one ``ConfigError`` listing them all.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+import types
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic.fields import FieldInfo
+
+from rfseek.agents import agent_names, make_agent
+from rfseek.engine import EpisodeSpec
+from rfseek.errors import ConfigError, RfseekError
+from rfseek.radio import Channel, Fading, PathLoss
+from rfseek.world import FloorPlan, load_map
+
+__all__ = [
+    "MAX_CONFIG_BYTES",
+    "Cell",
+    "ChannelConfig",
+    "EpisodeConfig",
+    "MapConfig",
+    "NavigatorConfig",
+    "SweepConfig",
+    "build_cells",
+    "cell_id",
+    "cell_stream",
+    "config_differences",
+    "dumps_config",
+    "load_config",
+    "loads_config",
+    "validate_config",
+]
+
+MAX_CONFIG_BYTES = 1 << 20  # a config file larger than 1 MiB is refused unread
+LABEL_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._+-]{0,63}$"
+
+
+def _bounded(
+    what: str,
+    unit: str,
+    lo: float,
+    hi: float,
+    *,
+    lo_open: bool = True,
+    hi_open: bool = False,
+    default: Any = ...,
+) -> Any:
+    """A ``Field`` bounded to [lo, hi] (open or closed ends), its rule in the description."""
+    lo_sign, hi_sign = ("<" if lo_open else "≤"), ("<" if hi_open else "≤")
+    unit_text = f" [{unit}]" if unit else ""
+    rule = f"{what}: {lo:g} {lo_sign} x {hi_sign} {hi:g}{unit_text}"
+    return Field(
+        default,
+        description=rule,
+        gt=lo if lo_open else None,
+        ge=None if lo_open else lo,
+        lt=hi if hi_open else None,
+        le=None if hi_open else hi,
+    )
+
+
+class _Record(BaseModel):
+    """Strict, frozen, closed: no coercion from strings, no NaN, no unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+
+class MapConfig(_Record):
+    """Which floor plan: a built-in name or a file (MODEL.md §1)."""
+
+    name: str = Field(
+        "office-120x75", min_length=1, max_length=4096, description="built-in map or file"
+    )
+    cell_m: float | None = _bounded("cell size of a map file", "m", 0.0, 10.0, default=None)
+    start_m: list[float] | None = Field(
+        None, min_length=2, max_length=2, description="UAV start [x, y] of an image map [m]"
+    )
+    source_m: list[float] | None = Field(
+        None, min_length=2, max_length=2, description="source [x, y] of an image map [m]"
+    )
+
+    @field_validator("name")
+    @classmethod
+    def _printable(cls, value: str) -> str:
+        if not value.isprintable():
+            raise ValueError("map name must be printable text (no control characters)")
+        return value
+
+
+class ChannelConfig(_Record):
+    """The radio channel and how it is sampled (MODEL.md §2)."""
+
+    p_tx_dbm: float = _bounded(
+        "transmit power P_tx", "dBm", -200.0, 100.0, lo_open=False, default=0.0
+    )
+    pathloss: Literal["3gpp-36.814", "free-space", "max-3gpp-fs", "log-distance"] = "3gpp-36.814"
+    pathloss_exponent: float = _bounded("log-distance exponent n", "", 0.0, 10.0, default=3.0)
+    ref_distance_m: float = _bounded("log-distance reference d0", "m", 0.0, 1000.0, default=1.0)
+    ref_loss_db: float | None = _bounded(
+        "log-distance PL(d0)", "dB", -100.0, 300.0, lo_open=False, default=None
+    )
+    min_distance_m: float = _bounded("distance clamp", "m", 0.0, 1000.0, default=1.0)
+    carrier_hz: float = _bounded("carrier f_c", "Hz", 1e6, 1e12, lo_open=False, default=2.4e9)
+    generator: Literal["sos", "iid", "none"] = "sos"
+    domain: Literal["spatial", "temporal"] = "spatial"
+    n_sinusoids: int = _bounded("sinusoids N", "", 20, 4096, lo_open=False, default=32)
+    k_factor: float = _bounded("Rician K", "", 0.0, 1e6, lo_open=False, default=0.0)
+    los_angle_rad: float = _bounded("LOS arrival angle", "rad", -7.0, 7.0, default=0.0)
+    sample_rate_hz: float = _bounded("RSS sample rate f_rss", "Hz", 0.0, 1e5, default=100.0)
+    average: Literal["db", "linear"] = "db"
+
+    def build(self) -> Channel:
+        """The engine's channel record."""
+        pathloss = PathLoss(
+            model=self.pathloss,
+            carrier_hz=self.carrier_hz,
+            exponent=self.pathloss_exponent,
+            ref_distance_m=self.ref_distance_m,
+            ref_loss_db=self.ref_loss_db,
+            min_distance_m=self.min_distance_m,
+        )
+        fading = Fading(
+            generator=self.generator,
+            domain=self.domain,
+            n_sinusoids=self.n_sinusoids,
+            k_factor=self.k_factor,
+            los_angle_rad=self.los_angle_rad,
+            carrier_hz=self.carrier_hz,
+        )
+        return Channel(
+            p_tx_dbm=self.p_tx_dbm,
+            pathloss=pathloss,
+            fading=fading,
+            sample_rate_hz=self.sample_rate_hz,
+            average=self.average,
+        )
+
+
+class EpisodeConfig(_Record):
+    """How an episode flies and ends (MODEL.md §3, §5)."""
+
+    obstacle_rule: Literal["redraw", "stop"] = "redraw"
+    success: Literal["state", "radius"] = "state"
+    success_radius_m: float = _bounded("success radius r_v", "m", 0.0, 1e4, default=5.0)
+    t_max_s: float = _bounded("flight-time limit T_max", "s", 0.0, 1e7, default=3600.0)
+    stop_margin_m: float = _bounded("stop short of a wall by", "m", 0.0, 1.0, default=0.05)
+
+
+_Prob = Annotated[
+    float | None, _bounded("a probability or rate", "", 0.0, 1.0, lo_open=False, default=None)
+]
+
+
+class NavigatorConfig(_Record):
+    """One navigator: an agent registry name, a label, and overrides of its parameters."""
+
+    name: str = Field(description="agent registry name")
+    label: str | None = Field(
+        None, pattern=LABEL_PATTERN, description="unique label: letters, digits, . _ + -"
+    )
+    kind: Literal["q", "random-walk"] | None = None
+    states: Literal["table1", "single"] | None = None
+    learning_rate: Literal["fixed", "varying"] | None = None
+    epsilon: _Prob = None
+    gamma: _Prob = None
+    alpha: _Prob = None
+    alpha_worst: _Prob = None
+    alpha_best: _Prob = None
+    state_edges_dbm: list[float] | None = Field(
+        None, min_length=9, max_length=9, description="nine descending Table 1 edges [dBm]"
+    )
+
+    @field_validator("name")
+    @classmethod
+    def _registered(cls, value: str) -> str:
+        names = agent_names()
+        if value not in names:
+            close = difflib.get_close_matches(value, names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"unknown navigator {value!r}{hint} (choose from {', '.join(names)})")
+        return value
+
+    @property
+    def resolved_label(self) -> str:
+        """The label, or the registry name when none is given."""
+        return self.label if self.label is not None else self.name
+
+    def overrides(self) -> dict[str, object]:
+        """The agent parameters this table sets."""
+        out: dict[str, object] = {}
+        for key in ("kind", "states", "learning_rate", "epsilon", "gamma"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        for key in ("alpha", "alpha_worst", "alpha_best"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        if self.state_edges_dbm is not None:
+            out["state_edges_dbm"] = tuple(self.state_edges_dbm)
+        return out
+
+
+_Speed = Annotated[float, _bounded("UAV speed v", "m/s", 0.0, 100.0)]
+_Window = Annotated[float, _bounded("averaging window T_S", "s", 0.0, 3600.0)]
+MAX_CELLS_PER_SWEEP = 10_000
+
+
+class SweepConfig(_Record):
+    """A whole sweep: navigators × speeds × windows, ``episodes`` each, from one root seed."""
+
+    name: str = Field("sweep", pattern=LABEL_PATTERN, description="sweep label")
+    episodes: int = _bounded("episodes per cell", "", 1, 10_000_000, lo_open=False)
+    seed: int = _bounded("root seed", "", 0, 2**63 - 1, lo_open=False, default=0)
+    speeds_mps: list[_Speed] = Field(min_length=1, max_length=64, description="UAV speeds [m/s]")
+    windows_s: list[_Window] = Field(
+        min_length=1, max_length=64, description="averaging windows T_S [s]"
+    )
+    map: MapConfig = Field(default_factory=lambda: MapConfig.model_validate({}))
+    channel: ChannelConfig = Field(default_factory=lambda: ChannelConfig.model_validate({}))
+    episode: EpisodeConfig = Field(default_factory=lambda: EpisodeConfig.model_validate({}))
+    navigators: list[NavigatorConfig] = Field(
+        min_length=1, max_length=64, description="navigator tables"
+    )
+
+    @field_validator("speeds_mps", "windows_s")
+    @classmethod
+    def _distinct(cls, values: list[float]) -> list[float]:
+        if len(set(values)) != len(values):
+            raise ValueError(f"values must be distinct, got {values}")
+        return values
+
+    @field_validator("navigators")
+    @classmethod
+    def _unique_labels(cls, navs: list[NavigatorConfig]) -> list[NavigatorConfig]:
+        labels = [n.resolved_label for n in navs]
+        doubled = sorted({x for x in labels if labels.count(x) > 1})
+        if doubled:
+            raise ValueError(
+                f"navigator labels must be unique; {', '.join(doubled)} appear twice: "
+                "give each navigator table its own label = '...'"
+            )
+        return navs
+
+    @property
+    def n_cells(self) -> int:
+        """Navigators × speeds × windows."""
+        return len(self.navigators) * len(self.speeds_mps) * len(self.windows_s)
+
+    @property
+    def total_episodes(self) -> int:
+        """Episodes over the whole sweep."""
+        return self.n_cells * self.episodes
+
+    def with_changes(self, changes: dict[str, Any]) -> SweepConfig:
+        """A validated copy with keys changed; dotted keys reach into tables (``episode.x``)."""
+        data = self.model_dump()
+        for key, value in changes.items():
+            *parents, leaf = key.split(".")
+            node = data
+            for p in parents:
+                node = node[p]
+            node[leaf] = value
+        return validate_config(data, source="overrides")
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One point of the sweep: a navigator at one speed and window, with its own stream."""
+
+    cell_id: str
+    navigator: str  # the navigator's label
+    agent: str  # its registry name
+    speed_mps: float
+    window_s: float
+    stream: tuple[int, ...]  # spawn-key prefix of its episodes
+    spec: EpisodeSpec
+
+
+def _num(value: float) -> str:
+    """A float as the shortest text that reads back to it (``1.0``, ``0.25``)."""
+    return repr(float(value))
+
+
+def cell_id(label: str, speed_mps: float, window_s: float) -> str:
+    """``<label>_v<speed>_w<window>``, e.g. ``q-varying_v1.0_w0.25``: a stable file name."""
+    return f"{label}_v{_num(speed_mps)}_w{_num(window_s)}"
+
+
+def cell_stream(label: str, speed_mps: float, window_s: float) -> tuple[int]:
+    """The cell's random stream: CRC-32 of its identity, so it ignores the other cells."""
+    key = f"rfseek-cell|{label}|{_num(speed_mps)}|{_num(window_s)}"
+    return (zlib.crc32(key.encode("utf-8")),)
+
+
+def _load_plan(cfg: MapConfig) -> FloorPlan:
+    start = tuple(cfg.start_m) if cfg.start_m is not None else None
+    source = tuple(cfg.source_m) if cfg.source_m is not None else None
+    try:
+        return load_map(cfg.name, cfg.cell_m, start_m=start, source_m=source)  # type: ignore[arg-type]
+    except RfseekError as exc:
+        raise ConfigError(f"map.name = {cfg.name!r}: {exc}") from exc
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"map.name = {cfg.name!r}: cannot read it ({exc})") from exc
+
+
+def build_cells(config: SweepConfig) -> list[Cell]:
+    """Every cell of the sweep, in config order (navigator, then speed, then window)."""
+    plan = _load_plan(config.map)
+    try:
+        channel = config.channel.build()
+    except RfseekError as exc:
+        raise ConfigError(f"[channel]: {exc}") from exc
+    cells: list[Cell] = []
+    streams: dict[tuple[int, ...], str] = {}
+    ep = config.episode
+    for k, nav in enumerate(config.navigators):
+        label = nav.resolved_label
+        try:
+            agent = make_agent(nav.name, **nav.overrides())
+        except RfseekError as exc:
+            raise ConfigError(f"navigators[{k}] ({label}): {exc}") from exc
+        for v in config.speeds_mps:
+            for w in config.windows_s:
+                cid = cell_id(label, v, w)
+                try:
+                    spec = EpisodeSpec(
+                        plan=plan,
+                        agent=agent,
+                        channel=channel,
+                        speed_mps=v,
+                        window_s=w,
+                        obstacle_rule=ep.obstacle_rule,
+                        stop_margin_m=ep.stop_margin_m,
+                        success=ep.success,
+                        success_radius_m=ep.success_radius_m,
+                        t_max_s=ep.t_max_s,
+                    )
+                except RfseekError as exc:
+                    raise ConfigError(f"cell {cid}: {exc}") from exc
+                stream = cell_stream(label, v, w)
+                if stream in streams:  # pragma: no cover - a CRC-32 collision, 1 in 4e9
+                    raise ConfigError(
+                        f"cells {streams[stream]} and {cid} hash to the same random stream; "
+                        "rename one navigator's label"
+                    )
+                streams[stream] = cid
+                cells.append(Cell(cid, label, nav.name, float(v), float(w), stream, spec))
+    return cells
+
+
+# ---------------------------------------------------------------- loading and messages
+
+
+def _is_union(annotation: Any) -> bool:
+    return get_origin(annotation) in (Union, types.UnionType)
+
+
+def _unwrap(annotation: Any, rule: str | None) -> tuple[Any, str | None]:
+    """Strip ``Annotated`` (keeping its rule text) and ``| None`` from an annotation."""
+    while True:
+        if get_origin(annotation) is Annotated:
+            for meta in get_args(annotation)[1:]:
+                if isinstance(meta, FieldInfo) and meta.description:
+                    rule = meta.description
+            annotation = get_args(annotation)[0]
+        elif _is_union(annotation):
+            args = [a for a in get_args(annotation) if a is not type(None)]
+            if len(args) != 1:
+                return annotation, rule
+            annotation = args[0]
+        else:
+            return annotation, rule
+
+
+def _walk(loc: tuple[str | int, ...]) -> tuple[type[BaseModel] | None, str | None]:
+    """The model holding the last key of ``loc`` and the rule text of the value at ``loc``."""
+    annotation: Any = SweepConfig
+    holder: type[BaseModel] | None = None
+    rule: str | None = None
+    for part in loc:
+        annotation, rule = _unwrap(annotation, rule)
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            holder = annotation
+            if not isinstance(part, str) or part not in annotation.model_fields:
+                return holder, None
+            info = annotation.model_fields[part]
+            rule = info.description
+            annotation = info.annotation
+        elif get_origin(annotation) is list and isinstance(part, int):
+            holder = None
+            annotation = get_args(annotation)[0]
+        else:
+            return None, rule
+    _, rule = _unwrap(annotation, rule)
+    return holder, rule
+
+
+def _path(loc: tuple[str | int, ...]) -> str:
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(top level)"
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+RANGE_ERRORS = {
+    "greater_than",
+    "greater_than_equal",
+    "less_than",
+    "less_than_equal",
+    "finite_number",
+}
+
+
+def _describe_error(error: Any) -> str:
+    loc = tuple(error.get("loc", ()))
+    kind = error.get("type", "")
+    path = _path(loc)
+    if kind == "extra_forbidden":
+        holder, _ = _walk(loc)
+        valid = list((holder or SweepConfig).model_fields)
+        key = str(loc[-1]) if loc else ""
+        close = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        return f"{path}: unknown key{hint} (valid keys here: {', '.join(valid)})"
+    _, rule = _walk(loc)
+    msg = str(error.get("msg", "invalid value"))
+    if kind == "value_error":
+        msg = msg.removeprefix("Value error, ")
+    if kind == "missing":
+        return f"{path}: missing" + (f" (required: {rule})" if rule else "")
+    shown = f" = {_short(error.get('input'))}" if "input" in error else ""
+    if kind == "finite_number" and rule:
+        return f"{path}{shown}: must be a finite number; allowed {rule}"
+    if kind in RANGE_ERRORS and rule:
+        return f"{path}{shown}: out of range; allowed {rule}"
+    return f"{path}{shown}: {msg}" + (f" ({rule})" if rule and kind != "value_error" else "")
+
+
+def validate_config(data: Any, *, source: str = "config") -> SweepConfig:
+    """A parsed TOML document as a checked config; every problem in one ``ConfigError``."""
+    try:
+        config = SweepConfig.model_validate(data)
+    except ValidationError as exc:
+        problems = [_describe_error(e) for e in exc.errors()]
+        head = f"{source}: {len(problems)} problem{'s' if len(problems) != 1 else ''}:"
+        raise ConfigError("\n".join([head, *(f"  - {p}" for p in problems)])) from None
+    except RecursionError:
+        raise ConfigError(f"{source}: nested too deeply to be a sweep config") from None
+    if config.n_cells > MAX_CELLS_PER_SWEEP:
+        raise ConfigError(
+            f"{source}: {config.n_cells} cells (navigators × speeds × windows) is more than "
+            f"{MAX_CELLS_PER_SWEEP}; split the sweep"
+        )
+    return config
+
+
+def loads_config(text: str | bytes, *, source: str = "config") -> SweepConfig:
+    """A config from TOML text (or bytes, which must be UTF-8), checked down to each cell."""
+    if isinstance(text, bytes):
+        if len(text) > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES} bytes; not a config")
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                f"{source}: not UTF-8 text (byte {exc.start}: "
+                f"{text[exc.start : exc.start + 1]!r}); save the file as UTF-8"
+            ) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: nested too deeply to be a sweep config") from None
+    config = validate_config(data, source=source)
+    try:
+        build_cells(config)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    return config
+
+
+def load_config(path: str | Path) -> SweepConfig:
+    """A config from a TOML file (see the module docstring); raises ``ConfigError``."""
+    file = Path(path)
+    try:
+        size = file.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{file}: {size} bytes; a sweep config is at most 1 MiB")
+        raw = file.read_bytes()
+    except ConfigError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{file}: cannot read the config ({exc}); check the path") from None
+    return loads_config(raw, source=str(file))
+
+
+def dumps_config(config: SweepConfig) -> str:
+    """The config as TOML, every default written out; ``loads_config`` reads it back equal."""
+    import tomli_w
+
+    return tomli_w.dumps(config.model_dump(exclude_none=True))
+
+
+def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(data, dict):
+        out: dict[str, Any] = {}
+        for k, v in data.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    if isinstance(data, list) and data and all(isinstance(x, dict) for x in data):
+        out = {}
+        for i, v in enumerate(data):
+            out.update(_flatten(v, f"{prefix}[{i}]"))
+        if not data:
+            out[prefix] = []
+        return out
+    return {prefix: data}
+
+
+def config_differences(old: SweepConfig, new: SweepConfig) -> list[str]:
+    """What differs between two configs, one line per key (``path: old → new``)."""
+    a = _flatten(old.model_dump(exclude_none=True))
+    b = _flatten(new.model_dump(exclude_none=True))
+    lines = []
+    for key in sorted(set(a) | set(b)):
+        if a.get(key, "(unset)") != b.get(key, "(unset)") or (key in a) != (key in b):
+            lines.append(
+                f"{key}: {_short(a.get(key, '(unset)'))} → {_short(b.get(key, '(unset)'))}"
+            )
+    return lines

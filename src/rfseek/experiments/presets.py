@@ -1,0 +1,74 @@
+"""Built-in sweeps: the paper's Fig. 4 (MODEL.md §6) and a quick one of the same shape."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+
+from rfseek.errors import ConfigError
+
+from .config import SweepConfig, validate_config
+
+__all__ = [
+    "PAPER_EPISODES",
+    "PAPER_SPEEDS_MPS",
+    "PAPER_WINDOWS_S",
+    "QUICK_EPISODES",
+    "paper_preset",
+    "preset",
+    "preset_names",
+    "quick_preset",
+]
+
+PAPER_SPEEDS_MPS = (1.0, 2.0, 4.0)  # [m/s] *assumed* (MODEL.md §6)
+PAPER_WINDOWS_S = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)  # [s] *assumed* (MODEL.md §6)
+PAPER_EPISODES = 1000  # per point, the paper's
+QUICK_EPISODES = 60  # per point: the whole quick sweep takes about a minute on 2 cores
+
+# Fig. 4a, 4b, 4c in that order (MODEL.md §6).
+PAPER_NAVIGATORS: tuple[dict[str, object], ...] = (
+    {"name": "q-varying", "label": "q-varying"},
+    {"name": "q-fixed", "label": "q-fixed-alpha1", "learning_rate": "fixed", "alpha": 1.0},
+    {"name": "single-state", "label": "single-state"},
+)
+
+
+def paper_preset() -> SweepConfig:
+    """The paper preset: Fig. 4a–c, 3 speeds × 7 windows × 1000 episodes on office-120x75."""
+    return validate_config(
+        {
+            "name": "paper",
+            "episodes": PAPER_EPISODES,
+            "seed": 0,
+            "speeds_mps": list(PAPER_SPEEDS_MPS),
+            "windows_s": list(PAPER_WINDOWS_S),
+            "map": {"name": "office-120x75"},
+            "navigators": [dict(n) for n in PAPER_NAVIGATORS],
+        },
+        source="preset paper",
+    )
+
+
+def quick_preset() -> SweepConfig:
+    """The paper preset with few episodes per cell: the same grid, in about a minute."""
+    return paper_preset().with_changes({"name": "quick", "episodes": QUICK_EPISODES})
+
+
+_PRESETS: dict[str, Callable[[], SweepConfig]] = {
+    "paper": paper_preset,
+    "quick": quick_preset,
+}
+
+
+def preset_names() -> tuple[str, ...]:
+    """Names of the built-in sweeps."""
+    return tuple(_PRESETS)
+
+
+def preset(name: str) -> SweepConfig:
+    """A built-in sweep by name."""
+    if name not in _PRESETS:
+        close = difflib.get_close_matches(name, _PRESETS, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"unknown preset {name!r}{hint} (choose from {', '.join(_PRESETS)})")
+    return _PRESETS[name]()

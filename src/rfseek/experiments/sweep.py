@@ -1,0 +1,198 @@
+"""Run a sweep into its store: cells one after another on all cores, or one task per cell on dask.
+
+Every episode draws from ``SeedSequence(seed, spawn_key=(*cell.stream, i))``, so a cell's
+rows depend on nothing but the config: not on the backend, the worker count, the order in
+which cells finish, nor on which other cells the sweep holds. A cell is written once it is
+complete; an interrupted sweep keeps its finished cells and resumes from them.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+from rfseek.engine import EpisodeSpec, default_workers, run_batch
+from rfseek.errors import ConfigError
+
+from .config import Cell, SweepConfig, build_cells
+from .store import CellSummary, SweepStore
+
+__all__ = ["BACKENDS", "SweepMonitor", "SweepOutcome", "run_cell", "run_sweep"]
+
+BACKENDS = ("local", "dask")
+CHUNKS_PER_WORKER = 8  # episodes per run_batch call = 8 × workers: Ctrl-C waits ≤ one chunk
+
+
+class SweepMonitor(Protocol):
+    """What a sweep reports while it runs (the CLI draws a progress bar from it)."""
+
+    def start(self, total_episodes: int, done_episodes: int) -> None:
+        """Called once: episodes in the whole sweep, and those already stored."""
+
+    def cell(self, cell_id: str) -> None:
+        """A cell starts (local backend) or was stored (dask backend)."""
+
+    def advance(self, episodes: int) -> None:
+        """``episodes`` more episodes are done (called from worker threads)."""
+
+
+class _Silent:
+    def start(self, total_episodes: int, done_episodes: int) -> None:
+        pass
+
+    def cell(self, cell_id: str) -> None:
+        pass
+
+    def advance(self, episodes: int) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a finished sweep left in its folder."""
+
+    root: Path
+    ran: tuple[str, ...]  # cells run now
+    skipped: tuple[str, ...]  # cells already stored (resume)
+    summaries: tuple[CellSummary, ...]  # every cell, config order
+
+
+def run_cell(
+    spec: EpisodeSpec,
+    n_episodes: int,
+    seed: int,
+    stream: Sequence[int],
+    *,
+    workers: int | None = None,
+    monitor: SweepMonitor | None = None,
+) -> list[dict[str, float | int | bool]]:
+    """All episodes of one cell as rows, in chunks (the rows do not depend on the chunking)."""
+    n_workers = workers or default_workers()
+    chunk = max(1, CHUNKS_PER_WORKER * n_workers)
+    progress = monitor.advance if monitor is not None else None
+    rows: list[dict[str, float | int | bool]] = []
+    for first in range(0, n_episodes, chunk):
+        k = min(chunk, n_episodes - first)
+        result = run_batch(
+            spec, k, seed, first_episode=first, stream=stream, workers=n_workers, progress=progress
+        )
+        rows.extend(result.rows())
+    return rows
+
+
+def _cell_task(
+    spec: EpisodeSpec, n_episodes: int, seed: int, stream: tuple[int, ...], threads: int
+) -> list[dict[str, float | int | bool]]:
+    """One dask task: a whole cell, run in the worker."""
+    return run_cell(spec, n_episodes, seed, stream, workers=threads)
+
+
+def run_sweep(
+    config: SweepConfig,
+    out: str | os.PathLike[str],
+    *,
+    resume: bool = False,
+    workers: int | None = None,
+    backend: Literal["local", "dask"] = "local",
+    address: str | None = None,
+    monitor: SweepMonitor | None = None,
+) -> SweepOutcome:
+    """Run every cell of ``config`` not yet stored in ``out``; rewrite ``summary.csv``.
+
+    Local backend: cells one after another, each on ``workers`` threads (default: all cores).
+    Dask backend: one task per cell on the scheduler at ``address`` (default: a local cluster),
+    each task on ``workers`` threads (default 1: a dask worker runs as many cells at once as
+    it has threads). On ``KeyboardInterrupt`` the finished cells and their summary are kept
+    and the interrupt propagates.
+    """
+    if backend not in BACKENDS:
+        raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}; got {backend!r}")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if address is not None and backend != "dask":
+        raise ConfigError("--address is for --backend dask; add --backend dask or drop it")
+    cells = build_cells(config)  # validated before anything is written
+    client = _dask_client(address) if backend == "dask" else None
+    mon: SweepMonitor = monitor if monitor is not None else _Silent()
+    try:
+        store = SweepStore.open(out, config, resume=resume)
+        done = store.completed()
+        pending = [c for c in cells if c.cell_id not in done]
+        skipped = tuple(c.cell_id for c in cells if c.cell_id in done)
+        mon.start(config.total_episodes, len(skipped) * config.episodes)
+        ran: list[str] = []
+        try:
+            if client is None:
+                for cell in pending:
+                    mon.cell(cell.cell_id)
+                    rows = run_cell(
+                        cell.spec, config.episodes, config.seed, cell.stream, workers=workers,
+                        monitor=mon,
+                    )  # fmt: skip
+                    store.write_cell(cell, rows)
+                    ran.append(cell.cell_id)
+            else:
+                ran = _run_on_dask(client, store, pending, config, workers or 1, mon)
+        except BaseException:
+            store.write_summary(cells)
+            raise
+    finally:
+        if client is not None:
+            client.close()
+    summaries = store.write_summary(cells)
+    store.finish()
+    return SweepOutcome(root=Path(out), ran=tuple(ran), skipped=skipped, summaries=tuple(summaries))
+
+
+def _dask_client(address: str | None) -> Any:
+    """A ``dask.distributed.Client`` for ``address`` (None: a new local cluster)."""
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:
+        raise ConfigError(
+            f"--backend dask needs dask.distributed ({exc}); install it: pip install rfseek[dask]"
+        ) from None
+    try:
+        return Client(address, timeout="15s") if address else Client()
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(
+            f"--address {address}: cannot reach a dask scheduler ({exc}); check the address "
+            "(tcp://HOST:PORT) and that the scheduler runs"
+        ) from None
+
+
+def _run_on_dask(
+    client: Any,
+    store: SweepStore,
+    pending: Sequence[Cell],
+    config: SweepConfig,
+    threads: int,
+    monitor: SweepMonitor,
+) -> list[str]:
+    """Submit one task per pending cell; store each as it returns (in any order)."""
+    from dask.distributed import as_completed
+
+    by_key: dict[str, Cell] = {}
+    futures = []
+    for cell in pending:
+        future = client.submit(
+            _cell_task, cell.spec, config.episodes, config.seed, cell.stream, threads,
+            key=f"rfseek-cell-{cell.cell_id}-{os.getpid()}-{id(store)}", pure=False,
+        )  # fmt: skip
+        by_key[future.key] = cell
+        futures.append(future)
+    ran: list[str] = []
+    try:
+        for future in as_completed(futures):
+            cell = by_key[future.key]
+            store.write_cell(cell, future.result())
+            monitor.cell(cell.cell_id)
+            monitor.advance(config.episodes)
+            ran.append(cell.cell_id)
+    except BaseException:
+        client.cancel(futures)
+        raise
+    return ran

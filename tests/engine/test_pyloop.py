@@ -1,0 +1,60 @@
+"""The Python episode loop flies the same world as the compiled one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from rfseek.agents import make_agent
+from rfseek.agents.base import EpochResult, Navigator
+from rfseek.engine import EpisodeSpec, run_batch, run_one
+from rfseek.world import builtin_map
+
+
+class _Walk(Navigator):
+    def __init__(self) -> None:
+        self.seen: list[EpochResult] = []
+
+    def choose(self, rng: np.random.Generator) -> int:
+        return int(rng.integers(0, 8))
+
+    def observe(self, result: EpochResult, rng: np.random.Generator) -> None:
+        self.seen.append(result)
+
+
+@dataclass(frozen=True)
+class PyRandomWalk:
+    """The random walk, written as a Python navigator: the same draws as the kernel's."""
+
+    @property
+    def label(self) -> str:
+        return "py-random-walk"
+
+    def navigator(self, spec: EpisodeSpec, rng: np.random.Generator) -> Navigator:
+        return _Walk()
+
+
+@pytest.mark.parametrize("rule", ["redraw", "stop"])
+def test_python_loop_matches_compiled_random_walk(rule: str) -> None:
+    plan = builtin_map("toy")
+    common = {"plan": plan, "speed_mps": 1.0, "window_s": 0.5, "t_max_s": 200.0,
+              "obstacle_rule": rule}  # fmt: skip
+    compiled = run_batch(EpisodeSpec(agent=make_agent("random-walk"), **common), 6, seed=4)  # type: ignore[arg-type]
+    python = run_batch(EpisodeSpec(agent=PyRandomWalk(), **common), 6, seed=4, workers=2)  # type: ignore[arg-type]
+    for f in ("time_s", "success", "epochs", "redraws"):
+        np.testing.assert_array_equal(getattr(compiled, f), getattr(python, f))
+    np.testing.assert_allclose(compiled.metres_flown, python.metres_flown, atol=1e-9)
+    np.testing.assert_allclose(compiled.final_distance_m, python.final_distance_m, atol=1e-9)
+    assert python.q_tables.shape == (6, 0, 8)
+
+
+def test_python_loop_trace_matches_compiled_trace() -> None:
+    plan = builtin_map("toy")
+    a_out, a = run_one(EpisodeSpec(plan=plan, agent=make_agent("random-walk"), t_max_s=60.0), 3)
+    b_out, b = run_one(EpisodeSpec(plan=plan, agent=PyRandomWalk(), t_max_s=60.0), 3)
+    assert a_out[2] == b_out[2]
+    cols = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]  # all but α, which the Python loop leaves NaN
+    np.testing.assert_allclose(a.log[:, cols], b.log[:, cols], atol=1e-9)
+    np.testing.assert_allclose(a.samples_dbm, b.samples_dbm, atol=1e-9)

@@ -1,0 +1,106 @@
+"""The result store: layout, atomic cells, no silent overwrite, resume only with the same config."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from rfseek.engine import RESULT_COLUMNS
+from rfseek.errors import ConfigError
+from rfseek.experiments import SweepStore, build_cells, loads_config, read_summary, run_sweep
+from rfseek.experiments.store import SUMMARY_COLUMNS, atomic_write_text
+
+from .conftest import tiny_config
+
+
+def _tables(root: Path) -> dict[str, bytes]:
+    files = [*sorted((root / "cells").glob("*.csv")), root / "summary.csv", root / "config.toml"]
+    return {str(p.relative_to(root)): p.read_bytes() for p in files}
+
+
+def test_store_layout_manifest_and_tables(tmp_path: Path) -> None:
+    config = tiny_config()
+    out = tmp_path / "sweep"
+    outcome = run_sweep(config, out, workers=2)
+    assert len(outcome.ran) == config.n_cells == 8 and not outcome.skipped
+    assert loads_config((out / "config.toml").read_bytes()) == config
+    manifest = json.loads((out / "manifest.json").read_text())
+    for key in ("rfseek", "git_commit", "root_seed", "python", "numpy", "numba", "machine"):
+        assert key in manifest
+    assert manifest["root_seed"] == 11 and manifest["finished_utc"] is not None
+    assert manifest["started_utc"] <= manifest["finished_utc"]
+    cells = sorted(p.stem for p in (out / "cells").glob("*.csv"))
+    assert "q-varying_v1.0_w0.5" in cells and len(cells) == 8
+    with (out / "cells" / "q-varying_v2.0_w1.0.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == RESULT_COLUMNS and [int(r["episode"]) for r in rows] == list(range(6))
+    with (out / "summary.csv").open() as fh:
+        summary = list(csv.DictReader(fh))
+    assert tuple(summary[0]) == SUMMARY_COLUMNS
+    assert [r["cell_id"] for r in summary] == [s.cell_id for s in outcome.summaries]
+    first = read_summary(out)[0]
+    assert first.navigator == "q-varying" and first.speed_mps == 1.0 and first.window_s == 0.5
+    assert first.summary.n == 6 and 0.0 <= first.summary.success_rate <= 1.0
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_store_refuses_a_folder_with_results_unless_resumed(tmp_path: Path) -> None:
+    config = tiny_config(episodes=2)
+    out = tmp_path / "s"
+    run_sweep(config, out)
+    before = _tables(out)
+    with pytest.raises(ConfigError, match="--resume"):
+        run_sweep(config, out)
+    assert _tables(out) == before
+    again = run_sweep(config, out, resume=True)
+    assert again.ran == () and len(again.skipped) == 8
+    assert _tables(out) == before
+    (tmp_path / "empty").mkdir()
+    run_sweep(config, tmp_path / "empty")  # an empty folder is fine
+
+
+def test_store_resume_refuses_a_different_config_and_says_what_differs(tmp_path: Path) -> None:
+    out = tmp_path / "s"
+    run_sweep(tiny_config(episodes=2), out)
+    other = tiny_config(episodes=3, episode={"t_max_s": 200.0})
+    with pytest.raises(ConfigError) as info:
+        run_sweep(other, out, resume=True)
+    msg = str(info.value)
+    assert "episodes: 2 → 3" in msg and "episode.t_max_s: 300.0 → 200.0" in msg
+    assert "new --out folder" in msg and "config.toml" in msg
+    assert len(list((out / "cells").glob("*.csv"))) == 8
+
+
+def test_store_resume_reruns_only_missing_cells_byte_for_byte(tmp_path: Path) -> None:
+    config = tiny_config()
+    out = tmp_path / "s"
+    run_sweep(config, out)
+    before = _tables(out)
+    (out / "cells" / "q-fixed-alpha1_v2.0_w0.5.csv").unlink()
+    (out / "cells" / ".junk.csv.abc.tmp").write_text("half a table")
+    outcome = run_sweep(config, out, resume=True, workers=1)
+    assert outcome.ran == ("q-fixed-alpha1_v2.0_w0.5",)
+    assert _tables(out) == before
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_store_refuses_a_truncated_cell_table(tmp_path: Path) -> None:
+    config = tiny_config(episodes=3)
+    out = tmp_path / "s"
+    run_sweep(config, out)
+    path = out / "cells" / "q-varying_v1.0_w0.5.csv"
+    path.write_text("\n".join(path.read_text().splitlines()[:-1]) + "\n")
+    with pytest.raises(ConfigError, match="delete the file"):
+        SweepStore.open(out, config, resume=True).write_summary(build_cells(config))
+
+
+def test_store_atomic_write_leaves_old_file_when_interrupted(tmp_path: Path) -> None:
+    path = tmp_path / "f.txt"
+    atomic_write_text(path, "old")
+
+    with pytest.raises(TypeError):
+        atomic_write_text(path, 42)  # type: ignore[arg-type]
+    assert path.read_text() == "old" and not list(tmp_path.glob("*.tmp"))
