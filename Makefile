@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
+# The CPU build of torch that the sb3 extra (and its CI test) uses; installed before the extra
+# so that pip does not fetch a multi-GB CUDA build.
+TORCH  ?= torch==2.13.0
 
 .PHONY: run test lint bench clean
 
@@ -15,7 +18,8 @@ $(VENV)/.run-installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet '$(TORCH)'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sb3]'
 	touch $@ $(VENV)/.run-installed
 
 ## run: the main job on the built-in defaults

@@ -4,7 +4,8 @@ Run: ``python -m pytest benchmarks/test_bench_env.py --benchmark-only -p no:xdis
 The native vector env (one compiled loop over the sub-environments) against Gymnasium's
 ``SyncVectorEnv`` over the single env, both at ``num_envs = 256`` with NEXT_STEP autoreset;
 ``extra_info`` holds env-steps per second (sub-environment steps: vector steps × 256) and,
-in the last test, the ratio native / sync.
+in the last test, the ratio native / sync, both on one thread. A third case runs the native
+env with ``workers`` = all cores.
 """
 
 from __future__ import annotations
@@ -17,14 +18,15 @@ import numpy as np
 import pytest
 
 import rfseek  # noqa: F401  (registers RfSeek-v0)
+from rfseek.engine import default_workers
 
 N_ENVS = 256
-VECTOR_STEPS = 20  # per round
+VECTOR_STEPS = 50  # per round
 MODES = ("vector_entry_point", "sync")
 
 
-def _make(mode: str) -> Any:
-    env = gym.make_vec("RfSeek-v0", num_envs=N_ENVS, vectorization_mode=mode)
+def _make(mode: str, **kwargs: Any) -> Any:
+    env = gym.make_vec("RfSeek-v0", num_envs=N_ENVS, vectorization_mode=mode, **kwargs)
     env.reset(seed=0)
     env.step(np.zeros(N_ENVS, dtype=np.int64))  # compile / warm up
     return env
@@ -50,6 +52,19 @@ def test_bench_env_vector_steps_n256(benchmark, mode: str) -> None:  # type: ign
         num_envs=N_ENVS,
         vector_steps=VECTOR_STEPS,
         env_steps_per_s=N_ENVS * VECTOR_STEPS / wall,
+    )
+    env.close()
+
+
+def test_bench_env_native_threads_n256(benchmark) -> None:  # type: ignore[no-untyped-def]
+    workers = default_workers()
+    env = _make("vector_entry_point", workers=workers)
+    benchmark.pedantic(_run, args=(env, _actions()), rounds=5, iterations=1)
+    benchmark.extra_info.update(
+        mode="vector_entry_point",
+        workers=workers,
+        num_envs=N_ENVS,
+        env_steps_per_s=N_ENVS * VECTOR_STEPS / benchmark.stats.stats.mean,
     )
     env.close()
 

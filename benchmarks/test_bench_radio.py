@@ -88,7 +88,7 @@ def test_bench_fading_incremental_kernel(benchmark: Any) -> None:
     bufs = _buffers(tables.shape[2])
     fading_batch(tables[:1], 10, STEP_M, *bufs)  # compile outside the timing
     mean_power = benchmark.pedantic(
-        fading_batch, args=(tables, N_STEPS, STEP_M, *bufs), rounds=5, warmup_rounds=1
+        fading_batch, args=(tables, N_STEPS, STEP_M, *bufs), rounds=10, warmup_rounds=1
     )
     samples = N_REALISATIONS * N_STEPS
     assert mean_power / samples == pytest.approx(1.0, abs=0.1)  # it computed real fading
@@ -116,7 +116,7 @@ def test_bench_sense_window_end_to_end(benchmark: Any, average: str, model: str)
     n_windows = 20_000
     windows_batch(*args, 10, n, average == "linear")  # type: ignore[call-arg]
     benchmark.pedantic(
-        windows_batch, args=(*args, n_windows, n, average == "linear"), rounds=5, warmup_rounds=1
+        windows_batch, args=(*args, n_windows, n, average == "linear"), rounds=10, warmup_rounds=1
     )
     benchmark.extra_info.update(
         window_s=1.0,
@@ -141,6 +141,6 @@ def test_bench_rss_line(benchmark: Any) -> None:
     }
     rss_line(channel, field, rng, n_samples=10, **kw)
     benchmark.pedantic(
-        rss_line, args=(channel, field, rng), kwargs={**kw, "n_samples": n}, rounds=5
+        rss_line, args=(channel, field, rng), kwargs={**kw, "n_samples": n}, rounds=10
     )
     benchmark.extra_info.update(rss_samples_per_s=n / benchmark.stats.stats.min)

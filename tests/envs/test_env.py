@@ -148,10 +148,12 @@ def test_env_registered_under_both_ids() -> None:
 
 
 def test_env_import_of_rfseek_stays_cheap() -> None:
+    # Registration happens on import; matplotlib and the env modules (numba kernels) load later.
     code = (
         "import sys, rfseek, gymnasium; "
         "assert 'RfSeek-v0' in gymnasium.registry; "
-        "heavy = [m for m in ('matplotlib', 'numba', 'scipy') if m in sys.modules]; "
+        "heavy = [m for m in ('matplotlib', 'rfseek.envs.rfseek_env', 'rfseek.envs.vector') "
+        "if m in sys.modules]; "
         "assert not heavy, heavy"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -65,6 +65,19 @@ def test_vector_matches_sync_vector_env_bit_for_bit(observation: str) -> None:
     sync.close()
 
 
+def test_vector_results_do_not_depend_on_worker_threads() -> None:
+    n = 7
+    one, three = _native(n, workers=1, **SHORT), _native(n, workers=3, **SHORT)
+    _assert_same(one.reset(seed=4), three.reset(seed=4))
+    rng = np.random.default_rng(2)
+    for _ in range(30):
+        actions = rng.integers(0, 8, size=n)
+        _assert_same(one.step(actions), three.step(actions))
+    one.close()
+    three.close()
+    three.close()  # closing twice is allowed
+
+
 def test_vector_spaces_metadata_and_shapes() -> None:
     env = _native(3, plan="toy")
     assert env.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
@@ -168,7 +181,9 @@ def test_vector_rejects_bad_calls(call: Any, words: str) -> None:
 def test_vector_rejects_bad_construction() -> None:
     with pytest.raises(ConfigError, match="num_envs"):
         RfSeekVectorEnv(0, "toy")
+    with pytest.raises(ConfigError, match="workers"):
+        RfSeekVectorEnv(2, "toy", workers=0)
     with pytest.raises(ConfigError, match="render"):
         RfSeekVectorEnv(2, "toy", render_mode="rgb_array")
-    with pytest.raises(ConfigError, match="reset"):
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
         RfSeekVectorEnv(2, "toy").step(np.array([0, 0]))

@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
+from rfseek.agents import TabularAgent
 from rfseek.cli._app import app
 from rfseek.errors import ConfigError
 from rfseek.experiments import (
@@ -72,10 +73,16 @@ def test_config_refuses_wrong_types_names_and_inconsistencies(tmp_path: Path) ->
         tiny_dict(navigators=[{"name": "q-varyin"}]), tmp_path
     )
     assert "distinct" in _error(tiny_dict(speeds_mps=[1.0, 1.0]), tmp_path)
+    rule = _error(tiny_dict(episode={"obstacle_rule": "redrw"}), tmp_path)
+    assert "episode.obstacle_rule = 'redrw'" in rule and "did you mean 'redraw'?" in rule
     twice = tiny_dict(navigators=[{"name": "q-fixed"}, {"name": "q-fixed"}])
     assert "labels must be unique" in _error(twice, tmp_path)
     assert "missing" in _error({"episodes": 3}, tmp_path)
     assert "toy" in _error(tiny_dict(map={"name": "toyy"}), tmp_path)  # names the built-ins
+    texplore = tiny_dict(navigators=[{"name": "texplore", "params": {"n_tree": 7}}])
+    assert "did you mean 'n_trees'" in _error(texplore, tmp_path)
+    texplore["navigators"][0]["params"] = {"n_trees": "seven"}
+    assert "n_trees" in _error(texplore, tmp_path) or "seven" in _error(texplore, tmp_path)
     long_window = tiny_dict(windows_s=[400.0])
     assert "t_max_s" in _error(long_window, tmp_path)
     missing = tmp_path / "nope.toml"
@@ -107,7 +114,8 @@ def test_config_paper_preset_is_the_papers_grid() -> None:
     assert tuple(paper.speeds_mps) == PAPER_SPEEDS_MPS and tuple(paper.windows_s) == PAPER_WINDOWS_S
     cells = build_cells(paper)
     assert len(cells) == 3 * 3 * 7
-    agents = {c.navigator: c.spec.agent for c in cells}
+    agents = {c.navigator: c.spec.agent for c in cells if isinstance(c.spec.agent, TabularAgent)}
+    assert len(agents) == 3
     assert agents["q-varying"].learning_rate == "varying"
     assert agents["q-fixed-alpha1"].learning_rate == "fixed"
     assert agents["q-fixed-alpha1"].alpha == 1.0
@@ -135,7 +143,8 @@ def test_config_cell_ids_and_streams_depend_on_the_cell_alone() -> None:
 
 _KEYS = st.sampled_from(
     ["episodes", "seed", "speeds_mps", "windows_s", "map", "channel", "episode", "navigators",
-     "name", "t_max_s", "label", "alpha", "epsilon", "cell_m", "zzz", "Speeds_mps", ""]
+     "name", "t_max_s", "label", "alpha", "epsilon", "cell_m", "params", "n_trees", "zzz",
+     "Speeds_mps", ""]
 )  # fmt: skip
 _SCALARS = st.one_of(
     st.booleans(),
@@ -155,14 +164,21 @@ def _mutations() -> st.SearchStrategy[dict[str, Any]]:
 
     def mutate(key: str, value: Any, where: str) -> dict[str, Any]:
         data = tiny_dict()
-        target = {"top": data, "map": data["map"], "nav": data["navigators"][0]}[where]
+        if where == "texplore":
+            data["navigators"].append({"name": "texplore", "label": "tx", "params": {}})
+        navs = data["navigators"]
+        target = {"top": data, "map": data["map"], "nav": navs[0], "texplore": navs[-1]}[where]
+        if where == "texplore":
+            target = target["params"]
         if value is None:
             target.pop(key, None)
         else:
             target[key] = value
         return data
 
-    mutated = st.builds(mutate, _KEYS, st.none() | _VALUES, st.sampled_from(["top", "map", "nav"]))
+    mutated = st.builds(
+        mutate, _KEYS, st.none() | _VALUES, st.sampled_from(["top", "map", "nav", "texplore"])
+    )
     random_dicts = st.dictionaries(_KEYS, _VALUES, max_size=6)
     return mutated | random_dicts
 
@@ -213,3 +229,19 @@ def test_sweep_command_writes_nothing_for_a_bad_config(
     result = runner.invoke(app, ["sweep", str(cfg), "--out", str(out)])
     assert isinstance(result.exception, ConfigError), result.output
     assert not out.exists()
+
+
+def test_config_map_file_is_found_next_to_the_config(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rfseek.world import builtin_map, save_text
+
+    folder = tmp_path / "study"
+    folder.mkdir()
+    save_text(builtin_map("toy"), folder / "floor.txt")
+    cfg = _write(folder, tiny_dict(map={"name": "floor.txt"}))
+    monkeypatch.chdir(tmp_path)
+    config = load_config(cfg)
+    assert Path(config.map.name) == (folder / "floor.txt").resolve()
+    assert build_cells(config)[0].spec.plan.walls.shape == builtin_map("toy").walls.shape
+    assert loads_config(dumps_config(config)) == config

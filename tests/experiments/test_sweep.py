@@ -144,6 +144,7 @@ def _kill_mid_run(cfg: Path, out: Path, n_cells: int) -> bool:
             proc.wait()
 
 
+@pytest.mark.slow
 def test_sweep_killed_mid_run_resumes_to_identical_tables(tmp_path: Path) -> None:
     episodes = 60
     for attempt in range(4):
@@ -166,6 +167,7 @@ def test_sweep_killed_mid_run_resumes_to_identical_tables(tmp_path: Path) -> Non
     assert not list(out.rglob("*.tmp"))
 
 
+@pytest.mark.slow
 def test_sweep_dask_backend_matches_local_cell_for_cell(tmp_path: Path) -> None:
     distributed = pytest.importorskip("dask.distributed")
     config = tiny_config(episodes=4)
@@ -191,3 +193,34 @@ def test_sweep_dask_backend_explains_a_missing_install(
     assert not (tmp_path / "o").exists()
     with pytest.raises(ConfigError, match="--backend dask"):
         run_sweep(tiny_config(), tmp_path / "o", address="tcp://127.0.0.1:1")
+
+
+@pytest.mark.slow
+def test_sweep_command_stops_on_sigint_and_prints_how_to_resume(tmp_path: Path) -> None:
+    cfg = tmp_path / "slow.toml"
+    cfg.write_text(tomli_w.dumps(_slow_dict(200)))
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", DRIVER, str(cfg), str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120.0
+        while not (out / "cells").is_dir() or not list((out / "cells").glob("*.csv")):
+            assert proc.poll() is None and time.monotonic() < deadline, "no cell stored"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)
+        output, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    kept = len(list((out / "cells").glob("*.csv")))
+    if kept == 8:  # pragma: no cover - the sweep finished before the signal landed
+        pytest.skip("the sweep finished before SIGINT arrived")
+    assert proc.returncode == 130, output
+    assert f"interrupted: {kept} finished cells kept" in output and "--resume" in output
+    outcome = run_sweep(rfseek.experiments.load_config(cfg), out, resume=True)
+    assert len(outcome.skipped) == kept and len(outcome.summaries) == 8

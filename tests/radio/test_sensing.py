@@ -569,3 +569,11 @@ def test_sensing_average_window_rejects_empty_and_unknown_modes() -> None:
     assert average_window([-60.0, -80.0], "linear") == pytest.approx(
         10 * math.log10((1e-6 + 1e-8) / 2)
     )
+
+
+def test_samples_per_window_rounds_halves_up() -> None:
+    from rfseek.radio import Channel
+
+    assert Channel(sample_rate_hz=10.0).samples_per_window(0.25) == 3  # 2.5 → 3, not 2
+    assert Channel(sample_rate_hz=10.0).samples_per_window(0.01) == 1  # at least one
+    assert Channel().samples_per_window(1.5) == 150

@@ -1,16 +1,32 @@
-"""Navigators: the paper's tabular learners, their baselines, and the registry by name."""
+"""Navigators: the paper's tabular learners, their baselines, and the registry by name.
+
+The tabular learners run inside the compiled episode loop; ``texplore``, ``gradient``,
+``bayes`` and ``bayes-ptx`` are ``PythonAgent`` records run by ``rfseek.engine.pyloop`` on the
+same epoch kernel. All of them produce the same per-episode record.
+"""
 
 from __future__ import annotations
 
 from rfseek.errors import ConfigError
 
+from .base import PythonAgent
+from .bayes import BayesAgent
+from .gradient import GradientAgent
 from .tabular import N_ACTIONS, TABLE1_EDGES_DBM, TabularAgent
+from .texplore import TexploreAgent
 
-AGENTS: dict[str, TabularAgent] = {
+Agent = TabularAgent | BayesAgent | GradientAgent | TexploreAgent
+
+AGENTS: dict[str, Agent] = {
     "q-varying": TabularAgent(learning_rate="varying"),
     "q-fixed": TabularAgent(learning_rate="fixed", alpha=0.5),
     "single-state": TabularAgent(states="single", learning_rate="varying"),
     "random-walk": TabularAgent(kind="random-walk"),
+    "texplore": TexploreAgent(states="single"),
+    "texplore-table1": TexploreAgent(states="table1"),
+    "gradient": GradientAgent(),
+    "bayes": BayesAgent(),
+    "bayes-ptx": BayesAgent(estimate_p_tx=True),
 }
 
 
@@ -19,7 +35,7 @@ def agent_names() -> tuple[str, ...]:
     return tuple(AGENTS)
 
 
-def make_agent(name: str, **overrides: object) -> TabularAgent:
+def make_agent(name: str, **overrides: object) -> Agent:
     """A built-in navigator by name, with parameters overridden (e.g. ``alpha=1.0``)."""
     import dataclasses
     import difflib
@@ -31,8 +47,20 @@ def make_agent(name: str, **overrides: object) -> TabularAgent:
     try:
         return dataclasses.replace(AGENTS[name], **overrides)  # type: ignore[arg-type]
     except TypeError as exc:
-        fields = ", ".join(f.name for f in dataclasses.fields(TabularAgent))
+        fields = ", ".join(f.name for f in dataclasses.fields(AGENTS[name]))
         raise ConfigError(f"bad parameter for agent {name!r}: {exc}; valid: {fields}") from exc
 
 
-__all__ = ["AGENTS", "N_ACTIONS", "TABLE1_EDGES_DBM", "TabularAgent", "agent_names", "make_agent"]
+__all__ = [
+    "AGENTS",
+    "N_ACTIONS",
+    "TABLE1_EDGES_DBM",
+    "Agent",
+    "BayesAgent",
+    "GradientAgent",
+    "PythonAgent",
+    "TabularAgent",
+    "TexploreAgent",
+    "agent_names",
+    "make_agent",
+]

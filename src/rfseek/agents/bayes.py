@@ -64,6 +64,7 @@ __all__ = [
     "BayesNavigator",
     "HypothesisGrid",
     "fade_stats_db",
+    "field_at",
     "geodesic_field",
     "heading_moves",
     "hypothesis_grid",
@@ -197,6 +198,34 @@ def geodesic_field(plan: FloorPlan, grid_m: float, target_cell: int) -> npt.NDAr
     dist = np.asarray(csgraph.dijkstra(grid.graph, directed=False, indices=target_cell))
     dist.setflags(write=False)
     return dist
+
+
+_NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
+
+
+def field_at(
+    field: npt.NDArray[np.float64],
+    shape: tuple[int, int],
+    cell_m: float,
+    x_m: npt.NDArray[np.float64],
+    y_m: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """A cell-centre distance field [m] read at points (x_m, y_m) [m], continuous in the point.
+
+    min over the point's cell and its eight neighbours j of field[j] + |p − centre_j|: the
+    point's distance through the nearest cell centres, so that moves shorter than a cell
+    still change it.
+    """
+    ny, nx = shape
+    ix = np.floor(np.asarray(x_m) / cell_m).astype(np.int64)
+    iy = np.floor(np.asarray(y_m) / cell_m).astype(np.int64)
+    jy = iy[:, None] + _NEIGHBOURS[None, :, 0]  # (k, 9)
+    jx = ix[:, None] + _NEIGHBOURS[None, :, 1]
+    inside = (jy >= 0) & (jy < ny) & (jx >= 0) & (jx < nx)
+    flat = np.where(inside, jy * nx + jx, 0)
+    base = np.where(inside, field[flat], np.inf)
+    gap = np.hypot((jx + 0.5) * cell_m - x_m[:, None], (jy + 0.5) * cell_m - y_m[:, None])
+    return np.asarray((base + gap).min(axis=1))
 
 
 def fade_stats_db(channel: Channel, n_eff: float) -> tuple[float, float]:
@@ -360,13 +389,11 @@ class BayesNavigator(Navigator):
         )  # fmt: skip
         if not feasible.any():
             return int(rng.integers(0, N_HEADINGS))
-        nx = self.walls.shape[1]
+        ends = np.flatnonzero(feasible)
         cost = np.full(N_HEADINGS, np.inf)
-        for a in np.flatnonzero(feasible):
-            ix = min(int(ex[a] / plan.cell_m), nx - 1)
-            iy = min(int(ey[a] / plan.cell_m), self.walls.shape[0] - 1)
-            cell = iy * nx + ix
-            seen = self.visits.get(int(self.grid.block_of_cell[cell]), 0)
-            cost[a] = field[cell] + self.params.revisit_penalty * spec.step_m * seen
+        cost[ends] = field_at(field, self.walls.shape, plan.cell_m, ex[ends], ey[ends])
+        for a in ends:
+            seen = self.visits.get(self._block_at(ex[a], ey[a]), 0)
+            cost[a] += self.params.revisit_penalty * spec.step_m * seen
         best = np.flatnonzero(cost <= cost.min() + 1e-9)
         return int(best[0] if best.shape[0] == 1 else rng.choice(best))

@@ -10,6 +10,7 @@ from rich.markup import escape
 from rfseek.errors import RfseekError
 
 from . import bench as _bench  # noqa: F401  (each module registers its commands)
+from . import compare as _compare  # noqa: F401
 from . import fly as _fly  # noqa: F401
 from . import maps as _maps  # noqa: F401
 from . import rss_trace as _rss_trace  # noqa: F401

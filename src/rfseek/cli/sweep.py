@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shlex
 import sys
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal, cast
 
@@ -43,7 +42,6 @@ class _Bar:
     def __init__(self, progress: Progress) -> None:
         self.progress = progress
         self.task: TaskID | None = None
-        self.lock = threading.Lock()
 
     def start(self, total_episodes: int, done_episodes: int) -> None:
         self.task = self.progress.add_task("sweep", total=total_episodes)
@@ -146,7 +144,9 @@ def _interrupted(console: Console, out: Path, argv: list[str], *, add_resume: bo
 
 @config_app.command("show")
 def show_command(
-    name: Annotated[str, typer.Argument(help="Preset name (paper, quick) or a .toml file.")],
+    name: Annotated[
+        str, typer.Argument(help="Preset name (paper, quick, calibration) or a .toml file.")
+    ],
 ) -> None:
     """Print a preset (or a checked config file) as TOML, every default written out."""
     from rfseek.experiments import dumps_config
@@ -160,7 +160,9 @@ def reproduce_command(
     episodes: Annotated[
         int | None, typer.Option("--episodes", help="Episodes per cell (default: the preset's).")
     ] = None,
-    preset_name: Annotated[str, typer.Option("--preset", help="paper or quick.")] = "paper",
+    preset_name: Annotated[
+        str, typer.Option("--preset", help="paper, quick or calibration.")
+    ] = "paper",
     workers: WorkersOpt = None,
     t_max_s: Annotated[
         float | None, typer.Option("--t-max-s", hidden=True, help="Override T_max [s] (tests).")

@@ -3,8 +3,10 @@
 One decision epoch: the learner picks a heading; the whole segment of length v·T_S is checked
 against the floor plan; a blocked heading is re-drawn among those not yet tried (or, with the
 ``stop`` rule, flown up to the wall); the UAV flies, samples the RSS n times and averages it.
-``epoch`` is that physics, written once: the batch engine's ``run_episode`` loops over it,
-and the Gymnasium environment calls it step by step.
+``epoch`` is that physics, written once; ``step`` adds the episode's bookkeeping (clock,
+Table 1 state, reward, termination, truncation) and ``first_step`` the random first epoch.
+The batch engine's ``run_episode``, the Python navigators' loop and the Gymnasium
+environments all step through these two.
 
 With ``NUMBA_DISABLE_JIT=1`` all of this runs as plain Python on the same Generator draws:
 the readable reference.
@@ -172,6 +174,56 @@ def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
 
 
 @nb.njit(cache=True, nogil=True)
+def step(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    scratch: npt.NDArray[np.float64],
+    x: float,
+    y: float,
+    t_s: float,
+    mean_dbm: float,
+    chosen: int,
+    samples_out: npt.NDArray[np.float64],
+) -> tuple[float, float, int, float, int, float, float, int, float, bool, bool]:
+    """One decision step: the epoch, then the clock, the state, the reward and the episode end.
+
+    From (x, y) at t_s with last average ``mean_dbm`` [dBm], flying the chosen heading.
+    Returns (x' [m], y' [m], heading flown, metres flown, re-draws, new average P̄' [dBm],
+    t' [s], state s' (0-based Table 1), reward P̄' − P̄ [dB], terminated, truncated).
+    Every episode loop (compiled, Python navigators, the Gymnasium envs) steps through here.
+    """
+    x1, y1, a, flown, redraws, mean, min_d2 = epoch(
+        p, table, rng, scratch, x, y, t_s, chosen, samples_out
+    )
+    t1 = t_s + p.window_s
+    s = rss_state(mean, p.state_edges_dbm)
+    terminated = reached_source(p, s, min_d2)
+    truncated = (not terminated) and t1 >= p.t_max_s - TIME_EPS_S
+    return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
+
+
+@nb.njit(cache=True, nogil=True)
+def first_step(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    scratch: npt.NDArray[np.float64],
+    samples_out: npt.NDArray[np.float64],
+) -> tuple[int, float, float, int, float, int, float, float, int, bool, bool]:
+    """The random first epoch from the start (MODEL.md §4): it gives the first P̄ and s.
+
+    Returns (heading chosen, x' [m], y' [m], heading flown, metres flown, re-draws,
+    P̄ [dBm], t' [s], state s (0-based), terminated, truncated).
+    """
+    chosen = int(rng.integers(0, N_HEADINGS))
+    x1, y1, a, flown, redraws, mean, t1, s, _, terminated, truncated = step(
+        p, table, rng, scratch, p.start_x_m, p.start_y_m, 0.0, 0.0, chosen, samples_out
+    )
+    return chosen, x1, y1, a, flown, redraws, mean, t1, s, terminated, truncated
+
+
+@nb.njit(cache=True, nogil=True)
 def _log_epoch(
     log: npt.NDArray[np.float64],
     k: int,
@@ -220,46 +272,32 @@ def run_episode(
     """
     n = p.n_samples
     scratch = np.empty((4, table.shape[1]))
-    x = p.start_x_m
-    y = p.start_y_m
-    # First epoch: a random heading (through the obstacle rule) gives the first P̄ and s.
-    first = int(rng.integers(0, N_HEADINGS))
-    x, y, a, flown, redraws, mean, min_d2 = epoch(
-        p, table, rng, scratch, x, y, 0.0, first, samples_out[0:n]
+    first, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        p, table, rng, scratch, samples_out[0:n]
     )
-    t = p.window_s
     epochs = 1
     metres = flown
     total_redraws = redraws
-    s = rss_state(mean, p.state_edges_dbm)
-    terminated = reached_source(p, s, min_d2)
     _log_epoch(log, 0, t, x, y, first, a, redraws, flown, mean, s, 0.0, 0.0)
-    while not terminated and t < p.t_max_s - TIME_EPS_S:
+    while not (terminated or truncated):
         row = s if p.n_states > 1 else 0
         if p.agent_kind == KIND_Q:
             chosen = epsilon_greedy(q[row], p.epsilon, rng)
         else:
             chosen = int(rng.integers(0, N_HEADINGS))
         offset = epochs * n
-        x, y, a, flown, redraws, mean_next, min_d2 = epoch(
-            p, table, rng, scratch, x, y, t, chosen, samples_out[offset : offset + n]
+        x, y, a, flown, redraws, mean, t, s_next, reward, terminated, truncated = step(
+            p, table, rng, scratch, x, y, t, mean, chosen, samples_out[offset : offset + n]
         )
-        t += p.window_s
-        s_next = rss_state(mean_next, p.state_edges_dbm)
-        reward = mean_next - mean
-        terminated = reached_source(p, s_next, min_d2)
         alpha = p.alpha_by_state[s_next]
         if p.agent_kind == KIND_Q:
             row_next = s_next if p.n_states > 1 else 0
             # Truncation is not termination: the update still bootstraps at T_max.
             q_update(q, row, a, reward, row_next, alpha, p.gamma, terminated)
-        _log_epoch(
-            log, epochs, t, x, y, chosen, a, redraws, flown, mean_next, s_next, reward, alpha
-        )
+        _log_epoch(log, epochs, t, x, y, chosen, a, redraws, flown, mean, s_next, reward, alpha)
         epochs += 1
         metres += flown
         total_redraws += redraws
         s = s_next
-        mean = mean_next
     final = math.hypot(x - p.source_x_m, y - p.source_y_m)
     return t, terminated, epochs, metres, total_redraws, final

@@ -13,9 +13,8 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents.base import EpochResult, PythonAgent
-from rfseek.agents.tabular import rss_state
 
-from .kernel import LOG_COLUMNS, N_HEADINGS, TIME_EPS_S, EpisodeParams, epoch, reached_source
+from .kernel import LOG_COLUMNS, N_HEADINGS, EpisodeParams, first_step, step
 from .spec import EpisodeSpec
 
 
@@ -33,19 +32,12 @@ def run_python_episode(
     n = params.n_samples
     scratch = np.empty((4, table.shape[1]))
     window = np.empty(n)
-    x, y, t = params.start_x_m, params.start_y_m, 0.0
-    chosen = int(rng.integers(0, N_HEADINGS))
+    chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        params, table, rng, scratch, window
+    )
+    reward = 0.0
     epochs, metres, total_redraws = 0, 0.0, 0
-    mean_prev = math.nan
-    terminated = False
     while True:
-        x, y, a, flown, redraws, mean, min_d2 = epoch(
-            params, table, rng, scratch, x, y, t, chosen, window
-        )
-        t += params.window_s
-        s = rss_state(mean, params.state_edges_dbm)
-        reward = 0.0 if epochs == 0 else mean - mean_prev
-        terminated = reached_source(params, s, min_d2)
         if log is not None and epochs < log.shape[0]:
             log[epochs] = (t, x, y, chosen, a, redraws, flown, mean, s + 1, reward, math.nan)
         if samples_out is not None and samples_out.shape[0] >= (epochs + 1) * n:
@@ -58,13 +50,15 @@ def run_python_episode(
         epochs += 1
         metres += flown
         total_redraws += redraws
-        mean_prev = mean
         nav.observe(result, rng)
-        if terminated or t >= params.t_max_s - TIME_EPS_S:
+        if terminated or truncated:
             break
         chosen = int(nav.choose(rng))
         if not 0 <= chosen < N_HEADINGS:
             raise ValueError(f"navigator {agent.label!r} chose heading {chosen}, not in 0..7")
+        x, y, a, flown, redraws, mean, t, s, reward, terminated, truncated = step(
+            params, table, rng, scratch, x, y, t, mean, chosen, window
+        )
     final = math.hypot(x - params.source_x_m, y - params.source_y_m)
     assert log is None or log.shape[1] == len(LOG_COLUMNS)
     return (t, terminated, epochs, metres, total_redraws, final), nav.q_table()

@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from rfseek.agents import make_agent
+from rfseek.agents.tabular import TabularAgent
 from rfseek.engine.kernel import N_HEADINGS, TIME_EPS_S
 from rfseek.engine.spec import EpisodeSpec
 from rfseek.errors import ConfigError, RfseekError, check_choice
@@ -74,7 +74,7 @@ def build_spec(
         raise ConfigError(f"channel must be an rfseek.radio.Channel, got {type(channel).__name__}")
     spec = EpisodeSpec(
         plan=floor,
-        agent=make_agent("random-walk"),
+        agent=TabularAgent(kind="random-walk"),  # unused: the env's user is the agent
         channel=channel if channel is not None else Channel(),
         speed_mps=speed_mps,
         window_s=window_s,

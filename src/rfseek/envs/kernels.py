@@ -1,11 +1,10 @@
-"""The environments' step, compiled: the engine's epoch kernel plus the episode bookkeeping.
+"""The vector environment's step, compiled: the engine's step kernels over every sub-env.
 
-``env_epoch`` is one environment step exactly as the body of ``rfseek.engine.run_episode``'s
-loop does it: ``epoch`` (obstacle rule, flight, samples, average), the clock, the Table 1
-state, the reward P̄' − P̄, termination at the source and truncation at T_max. ``first_epoch``
-is the episode's random first epoch, as ``run_episode`` starts. ``step_batch`` loops both over
-the sub-environments of the vector env in one compiled call. None of them holds physics of its
-own: every flight and every RSS sample comes from ``rfseek.engine.kernel.epoch``.
+``env_epoch`` and ``first_epoch`` are the engine's ``step`` and ``first_step`` — the one
+epoch (obstacle rule, flight, samples, average) plus the episode bookkeeping (clock, Table 1
+state, reward, termination, truncation) that ``rfseek.engine.run_episode`` also steps
+through. ``step_batch`` loops them over the sub-environments of the vector env in one
+compiled call; nothing here holds physics or episode rules of its own.
 """
 
 from __future__ import annotations
@@ -14,64 +13,11 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek.agents.tabular import rss_state
-from rfseek.engine.kernel import (
-    N_HEADINGS,
-    TIME_EPS_S,
-    EpisodeParams,
-    epoch,
-    reached_source,
-)
+from rfseek.engine.kernel import EpisodeParams
+from rfseek.engine.kernel import first_step as first_epoch
+from rfseek.engine.kernel import step as env_epoch
 
 __all__ = ["env_epoch", "first_epoch", "step_batch"]
-
-
-@nb.njit(cache=True, nogil=True)
-def env_epoch(
-    p: EpisodeParams,
-    table: npt.NDArray[np.float64],
-    rng: np.random.Generator,
-    scratch: npt.NDArray[np.float64],
-    x: float,
-    y: float,
-    t_s: float,
-    mean_dbm: float,
-    chosen: int,
-    samples_out: npt.NDArray[np.float64],
-) -> tuple[float, float, int, float, int, float, float, int, float, bool, bool]:
-    """One step from (x, y) at t_s, last average ``mean_dbm`` [dBm], with the chosen heading.
-
-    Returns (x' [m], y' [m], heading flown, metres flown, re-draws, new average P̄' [dBm],
-    t' [s], state s' (0-based Table 1), reward P̄' − P̄ [dB], terminated, truncated).
-    """
-    x1, y1, a, flown, redraws, mean, min_d2 = epoch(
-        p, table, rng, scratch, x, y, t_s, chosen, samples_out
-    )
-    t1 = t_s + p.window_s
-    s = rss_state(mean, p.state_edges_dbm)
-    terminated = reached_source(p, s, min_d2)
-    truncated = (not terminated) and t1 >= p.t_max_s - TIME_EPS_S
-    return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
-
-
-@nb.njit(cache=True, nogil=True)
-def first_epoch(
-    p: EpisodeParams,
-    table: npt.NDArray[np.float64],
-    rng: np.random.Generator,
-    scratch: npt.NDArray[np.float64],
-    samples_out: npt.NDArray[np.float64],
-) -> tuple[int, float, float, int, float, int, float, float, int, bool]:
-    """The random first epoch from the start (MODEL.md §4), drawn as ``run_episode`` draws it.
-
-    Returns (heading chosen, x' [m], y' [m], heading flown, metres flown, re-draws,
-    P̄ [dBm], t' [s], state s (0-based), reached the source).
-    """
-    chosen = int(rng.integers(0, N_HEADINGS))
-    x1, y1, a, flown, redraws, mean, t1, s, _, reached, _ = env_epoch(
-        p, table, rng, scratch, p.start_x_m, p.start_y_m, 0.0, 0.0, chosen, samples_out
-    )
-    return chosen, x1, y1, a, flown, redraws, mean, t1, s, reached
 
 
 @nb.njit(cache=True, nogil=True)
@@ -111,7 +57,7 @@ def step_batch(
         if not active[i]:
             continue
         if restart[i]:
-            c, x1, y1, a, fl, rd, mean, t1, s, hit = first_epoch(
+            c, x1, y1, a, fl, rd, mean, t1, s, hit, _ = first_epoch(
                 p, tables[i], rngs[i], scratch, samples[i]
             )
             r, term, trunc = 0.0, False, False

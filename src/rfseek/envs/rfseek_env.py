@@ -12,13 +12,14 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.engine.batch import episode_rng
+from rfseek.engine.kernel import first_step as first_epoch
+from rfseek.engine.kernel import step as env_epoch
 from rfseek.engine.spec import EpisodeSpec
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel
 from rfseek.world import FloorPlan
 
 from . import config
-from .kernels import env_epoch, first_epoch
 
 __all__ = ["RfSeekEnv"]
 
@@ -33,8 +34,8 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
     source it cannot see, guided only by the received signal strength (RSS), as in Ciftler,
     Tuncer and Guvenc, *Indoor UAV Navigation to a Rayleigh Fading Source Using Q-Learning*.
     The RSS is P_tx − PL(d) + 10·log10|h|²: 3GPP TR 36.814 path loss and a Rayleigh fading
-    field h (a sum of sinusoids over the floor, drawn anew each episode), sampled at 100 Hz
-    and averaged over each decision window T_S. See ``MODEL.md`` for every assumption.
+    field h (a sum of sinusoids over the floor, drawn anew each episode), sampled (at 100 Hz by
+    default) and averaged over each decision window T_S. See ``MODEL.md`` for every assumption.
 
     One step is one decision epoch of the paper: the UAV flies v·T_S along the chosen
     heading (walls permitting, see *Arguments*), sampling the RSS, and reports the window
@@ -45,12 +46,12 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
 
     ``Discrete(8)``: heading a·45° counter-clockwise from east.
 
-    | Num | Heading    |     | Num | Heading    |
-    |-----|------------|-----|-----|------------|
-    | 0   | east (0°)  |     | 4   | west (180°)|
-    | 1   | north-east |     | 5   | south-west |
-    | 2   | north (90°)|     | 6   | south (270°)|
-    | 3   | north-west |     | 7   | south-east |
+    | Num | Heading      | Num | Heading      |
+    |-----|--------------|-----|--------------|
+    | 0   | east (0°)    | 4   | west (180°)  |
+    | 1   | north-east   | 5   | south-west   |
+    | 2   | north (90°)  | 6   | south (270°) |
+    | 3   | north-west   | 7   | south-east   |
 
     Under the paper's ``redraw`` obstacle rule a heading whose whole segment would touch a
     wall is replaced by a random untried one (``info["heading_flown"]`` says which was flown).
@@ -126,9 +127,11 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
     ``reset(seed=s)`` starts episode 0 of root seed ``s``; each later ``reset()`` without a
     seed starts the next episode. Episode k draws everything (fading field first, then the
     first heading, obstacle re-draws and any iid fading) from ``episode_rng(s, k)``, the
-    generator of episode k of ``rfseek.engine.run_batch(spec, ..., seed=s)``: flown with the
-    same headings, the environment and the engine give the same episode to the last bit.
-    ``env.np_random`` is that generator of the current episode.
+    generator of episode k of ``rfseek.engine.run_batch(spec, ..., seed=s)``, in the engine's
+    order; ``env.np_random`` is that generator. The engine's agents also draw their headings
+    from it: a user who draws headings from ``env.np_random`` as an engine agent does (e.g.
+    the random walk's ``rng.integers(0, 8)`` in compiled code) gets that engine episode to
+    the last bit.
 
     ## Version History
 
@@ -173,8 +176,9 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         self.action_space = config.action_space()
         self.render_mode = config.check_render_mode(render_mode, self.metadata["render_modes"])
         self._box_low, self._box_high = config.box_bounds(self._base_spec)
+        self._base_params = self._base_spec.kernel_params()
         self._episode_spec = self._base_spec
-        self._params = self._base_spec.kernel_params()
+        self._params = self._base_params
         self._root_seed: int | None = None
         self._episode = 0
         self._table = np.zeros((4, 0))
@@ -207,6 +211,7 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         """Draw a new fading field and fly the random first epoch (see the class doc)."""
+        plan = config.reset_plan(self._base_spec.plan, options)  # refuse bad options first
         super().reset(seed=seed)
         if seed is not None:
             self._root_seed, self._episode = int(seed), 0
@@ -214,9 +219,8 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
             self._root_seed, self._episode = config.fresh_root_seed(), 0
         else:
             self._episode += 1
-        plan = config.reset_plan(self._base_spec.plan, options)
         if plan is self._base_spec.plan:
-            self._episode_spec, self._params = self._base_spec, self._base_spec.kernel_params()
+            self._episode_spec, self._params = self._base_spec, self._base_params
         else:
             self._episode_spec = dataclasses.replace(self._base_spec, plan=plan)
             self._params = self._episode_spec.kernel_params()
@@ -225,7 +229,7 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         self._table = self._episode_spec.channel.fading.draw(rng).table
         self._scratch = np.empty((4, self._table.shape[1]))
         samples = np.empty(self._episode_spec.n_samples)
-        chosen, x, y, a, flown, redraws, mean, t, s, reached = first_epoch(
+        chosen, x, y, a, flown, redraws, mean, t, s, reached, _ = first_epoch(
             self._params, self._table, rng, self._scratch, samples
         )
         self._started = True

@@ -1,6 +1,7 @@
 """Train a Stable-Baselines3 agent on ``RfSeek-v0`` and compare it with the random walk.
 
-Needs the ``sb3`` extra (``stable-baselines3`` and ``torch``). Example::
+Needs the ``sb3`` extra (``stable-baselines3`` and ``torch``; install a CPU torch wheel first).
+Example::
 
     python -m rfseek.envs.sb3 --plan toy --timesteps 20000
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from .rfseek_env import RfSeekEnv
 
-__all__ = ["Evaluation", "evaluate", "random_walk_policy", "train_dqn"]
+__all__ = ["Evaluation", "evaluate", "greedy_policy", "main", "random_walk_policy", "train_dqn"]
 
 EVAL_SEED = 10_000  # root seed of the evaluation episodes (training uses others)
 
@@ -41,9 +42,9 @@ class Evaluation:
         return float(self.success.mean())
 
 
-def random_walk_policy(env: RfSeekEnv) -> Any:
+def random_walk_policy(seed: int = 0) -> Any:
     """A uniform heading each step, drawn from its own generator (the random-walk floor)."""
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     return lambda _obs: int(rng.integers(0, 8))
 
 
@@ -97,9 +98,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)  # a tiny MLP: one thread is fastest
     env = RfSeekEnv(args.plan, t_max_s=args.t_max_s)
     model = train_dqn(env, args.timesteps, seed=args.seed)
-    for name, policy in (("dqn", greedy_policy(model)), ("random-walk", random_walk_policy(env))):
+    for name, policy in (("dqn", greedy_policy(model)), ("random-walk", random_walk_policy())):
         result = evaluate(env, policy, args.episodes)
         print(
             f"{name:12s} mean time {result.mean_time_s:7.1f} s  "

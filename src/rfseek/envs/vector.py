@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numba.typed import List as TypedList
@@ -73,6 +76,10 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
     ``reset`` takes ``options={"reset_mask": mask}`` (a bool (n,) array) to reset only some
     sub-environments; per-episode ``start_m``/``source_m`` options are not supported (give
     them to the constructor).
+
+    ``workers`` (default 1): threads that step contiguous chunks of sub-environments in
+    parallel (the compiled loop releases the GIL). Results do not depend on it: each
+    sub-environment only ever touches its own generator, fading field and state.
     """
 
     # Gymnasium declares ``metadata`` a plain class attribute; a ClassVar would clash with it.
@@ -98,7 +105,10 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         start_m: tuple[float, float] | None = None,
         source_m: tuple[float, float] | None = None,
         render_mode: str | None = None,
+        workers: int = 1,
     ) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+            raise ConfigError(f"workers must be a positive integer, got {workers!r}")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
             raise ConfigError(f"num_envs must be a positive integer, got {num_envs!r}")
         if num_envs < 1:
@@ -133,11 +143,17 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         n = self.num_envs
         n_waves = self._spec.channel.fading.draw(np.random.default_rng(0)).table.shape[1]
         self._tables = np.zeros((n, 4, n_waves))  # (n_envs, 4, M) fading fields
-        self._scratch = np.empty((4, n_waves))
         self._roots: list[int | None] = [None] * n  # root seed of each sub-environment
         self._episodes = [0] * n  # index of its current episode under that root
         self._rng_refs: list[np.random.Generator] = [np.random.default_rng(0)] * n
-        self._rngs = TypedList(self._rng_refs)
+        # Contiguous chunks of sub-environments, one per worker thread, each with its own
+        # typed list of generators and its own scratch: no two threads share anything.
+        bounds = np.linspace(0, n, min(int(workers), n) + 1).round().astype(int)
+        self._chunks = [(int(lo), int(hi)) for lo, hi in itertools.pairwise(bounds)]
+        self._chunk_rngs = [TypedList(self._rng_refs[lo:hi]) for lo, hi in self._chunks]
+        self._chunk_scratch = [np.empty((4, n_waves)) for _ in self._chunks]
+        self._chunk_of = np.repeat(np.arange(len(self._chunks)), np.diff(bounds))
+        self._pool = ThreadPoolExecutor(len(self._chunks)) if len(self._chunks) > 1 else None
         # Per sub-environment state, (n_envs,) each.
         self._x = np.zeros(n)
         self._y = np.zeros(n)
@@ -195,7 +211,7 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
     def step(self, actions: npt.ArrayLike) -> VecStep:
         """Step every sub-environment (NEXT_STEP autoreset: see the class doc)."""
         if not self._started:
-            raise ConfigError("call reset() before step()")
+            raise ResetNeeded("call reset() before step()")
         a = np.asarray(actions)
         if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
             raise ConfigError(
@@ -212,6 +228,12 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, info
 
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stop the worker threads."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+
     def _new_episode(self, i: int, seed: int | None) -> None:
         """Sub-environment i's next episode generator and fading field (as RfSeekEnv.reset)."""
         root = self._roots[i]
@@ -225,7 +247,8 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         rng = episode_rng(root, self._episodes[i])
         self._tables[i] = self._spec.channel.fading.draw(rng).table
         self._rng_refs[i] = rng  # keeps the generator alive beside the typed list's handle
-        self._rngs[i] = rng
+        c = int(self._chunk_of[i])
+        self._chunk_rngs[c][i - self._chunks[c][0]] = rng
 
     def _run(
         self,
@@ -243,11 +266,22 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         terminated = np.zeros(n, dtype=np.bool_)
         truncated = np.zeros(n, dtype=np.bool_)
         reached = np.zeros(n, dtype=np.bool_)
-        step_batch(
-            self._params, self._tables, self._rngs, self._scratch, actions, active, restart,
-            self._x, self._y, self._t, self._mean, self._state, samples,
-            chosen, flown_heading, flown, redraws, reward, terminated, truncated, reached,
-        )  # fmt: skip
+
+        def run_chunk(c: int) -> None:
+            lo, hi = self._chunks[c]
+            step_batch(
+                self._params, self._tables[lo:hi], self._chunk_rngs[c], self._chunk_scratch[c],
+                actions[lo:hi], active[lo:hi], restart[lo:hi], self._x[lo:hi], self._y[lo:hi],
+                self._t[lo:hi], self._mean[lo:hi], self._state[lo:hi], samples[lo:hi],
+                chosen[lo:hi], flown_heading[lo:hi], flown[lo:hi], redraws[lo:hi],
+                reward[lo:hi], terminated[lo:hi], truncated[lo:hi], reached[lo:hi],
+            )  # fmt: skip
+
+        if self._pool is None:
+            run_chunk(0)
+        else:  # the compiled loop releases the GIL: chunks run in parallel
+            for _ in self._pool.map(run_chunk, range(len(self._chunks))):
+                pass
         self._reward[active] = reward[active]
         sx, sy = self._spec.plan.source_m
         info: dict[str, Any] = {

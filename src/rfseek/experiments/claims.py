@@ -208,6 +208,7 @@ def _claim2(rows: Sequence[CellSummary], nav: str, speeds: list[float]) -> Claim
         note = _censored_note(last)
         if note:
             evidence.append(note)
+        evidence.append(_without_lattice(series, best))
     elif k == 0 and _faster(best, series[1]):
         evidence.append("the optimum is the smallest window: time only rises with T_S")
         verdict = DOES_NOT_HOLD
@@ -217,6 +218,21 @@ def _claim2(rows: Sequence[CellSummary], nav: str, speeds: list[float]) -> Claim
     else:
         verdict = UNDECIDED
     return ClaimResult(2, CLAIMS[1], verdict, tuple(evidence))
+
+
+def _without_lattice(series: Sequence[CellSummary], best: CellSummary) -> str:
+    """Claim 2 again on the windows whose steps stay below the lattice limit (not decisive)."""
+    short = [r for r in series if r.step_m < LATTICE_STEP_M]
+    if not short or short[-1] is best:
+        return (
+            f"without the windows where v·T_S ≥ {LATTICE_STEP_M:g} m, the best window is the "
+            "largest one left: no rise is seen before the lattice limit"
+        )
+    rises = "a significant rise" if _faster(best, short[-1]) else "no significant rise"
+    return (
+        f"without the windows where v·T_S ≥ {LATTICE_STEP_M:g} m: {rises} from the best "
+        f"window to {describe(short[-1])}"
+    )
 
 
 def _claim3(rows: Sequence[CellSummary], nav: str, speeds: list[float]) -> ClaimResult:

@@ -35,7 +35,12 @@ episodes. The file, with every key (defaults shown; ``navigators``, ``speeds_mps
     [[navigators]]                 # one table per navigator
     name = "q-fixed"               # an agent registry name
     label = "q-fixed-alpha1"       # optional, unique; names the cells
-    alpha = 1.0                    # optional overrides of the agent's parameters
+    alpha = 1.0                    # optional overrides of the tabular learners' parameters:
+                                   # kind, states, learning_rate, epsilon, gamma, alpha,
+                                   # alpha_worst, alpha_best, state_edges_dbm
+    [[navigators]]
+    name = "texplore"
+    params = { n_trees = 7 }       # any other field of the agent's record
 
 Unknown keys are refused with the closest valid name; out-of-range values name the field,
 its unit and the allowed range. Every problem becomes one ``ConfigError`` listing them all.
@@ -44,6 +49,7 @@ its unit and the allowed range. Every problem becomes one ``ConfigError`` listin
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 import types
 import zlib
@@ -54,11 +60,11 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 from pydantic.fields import FieldInfo
 
-from rfseek.agents import agent_names, make_agent
+from rfseek.agents import AGENTS, agent_names, make_agent
 from rfseek.engine import EpisodeSpec
 from rfseek.errors import ConfigError, RfseekError
 from rfseek.radio import Channel, Fading, PathLoss
-from rfseek.world import FloorPlan, load_map
+from rfseek.world import FloorPlan, builtin_names, load_map
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -216,6 +222,11 @@ class NavigatorConfig(_Record):
     state_edges_dbm: list[float] | None = Field(
         None, min_length=9, max_length=9, description="nine descending Table 1 edges [dBm]"
     )
+    params: dict[str, float | int | str | bool] | None = Field(
+        None,
+        max_length=64,
+        description="other parameters of the agent record (e.g. n_trees of texplore)",
+    )
 
     @field_validator("name")
     @classmethod
@@ -243,6 +254,7 @@ class NavigatorConfig(_Record):
                 out[key] = getattr(self, key)
         if self.state_edges_dbm is not None:
             out["state_edges_dbm"] = tuple(self.state_edges_dbm)
+        out.update(self.params or {})
         return out
 
 
@@ -349,21 +361,37 @@ def _load_plan(cfg: MapConfig) -> FloorPlan:
         raise ConfigError(f"map.name = {cfg.name!r}: cannot read it ({exc})") from exc
 
 
+def _check_params(k: int, nav: NavigatorConfig) -> None:
+    """Refuse parameters the agent record does not have, naming the closest one."""
+    import dataclasses
+
+    valid = [f.name for f in dataclasses.fields(AGENTS[nav.name]) if f.init]
+    for key in nav.params or {}:
+        if key not in valid:
+            close = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(
+                f"navigators[{k}].params.{key}: {nav.name} has no such parameter{hint} "
+                f"(valid: {', '.join(valid)})"
+            )
+
+
 def build_cells(config: SweepConfig) -> list[Cell]:
     """Every cell of the sweep, in config order (navigator, then speed, then window)."""
     plan = _load_plan(config.map)
     try:
         channel = config.channel.build()
-    except RfseekError as exc:
+    except (RfseekError, ValueError, TypeError, OverflowError) as exc:
         raise ConfigError(f"[channel]: {exc}") from exc
     cells: list[Cell] = []
     streams: dict[tuple[int, ...], str] = {}
     ep = config.episode
     for k, nav in enumerate(config.navigators):
         label = nav.resolved_label
+        _check_params(k, nav)
         try:
             agent = make_agent(nav.name, **nav.overrides())
-        except RfseekError as exc:
+        except (RfseekError, ValueError, TypeError, OverflowError) as exc:  # agent's own checks
             raise ConfigError(f"navigators[{k}] ({label}): {exc}") from exc
         for v in config.speeds_mps:
             for w in config.windows_s:
@@ -381,7 +409,7 @@ def build_cells(config: SweepConfig) -> list[Cell]:
                         success_radius_m=ep.success_radius_m,
                         t_max_s=ep.t_max_s,
                     )
-                except RfseekError as exc:
+                except (RfseekError, ValueError, TypeError, OverflowError) as exc:
                     raise ConfigError(f"cell {cid}: {exc}") from exc
                 stream = cell_stream(label, v, w)
                 if stream in streams:  # pragma: no cover - a CRC-32 collision, 1 in 4e9
@@ -480,6 +508,11 @@ def _describe_error(error: Any) -> str:
     if kind == "missing":
         return f"{path}: missing" + (f" (required: {rule})" if rule else "")
     shown = f" = {_short(error.get('input'))}" if "input" in error else ""
+    if kind == "literal_error" and isinstance(error.get("input"), str):
+        choices = re.findall(r"'([^']*)'", str(error.get("ctx", {}).get("expected", "")))
+        close = difflib.get_close_matches(error["input"], choices, n=1, cutoff=0.5)
+        if close:
+            msg += f"; did you mean {close[0]!r}?"
     if kind == "finite_number" and rule:
         return f"{path}{shown}: must be a finite number; allowed {rule}"
     if kind in RANGE_ERRORS and rule:
@@ -505,8 +538,27 @@ def validate_config(data: Any, *, source: str = "config") -> SweepConfig:
     return config
 
 
-def loads_config(text: str | bytes, *, source: str = "config") -> SweepConfig:
-    """A config from TOML text (or bytes, which must be UTF-8), checked down to each cell."""
+def _anchor_map_path(data: dict[str, Any], base_dir: Path) -> None:
+    """Make a relative map file path relative to the config file's folder (absolute)."""
+    table = data.get("map")
+    name = table.get("name") if isinstance(table, dict) else None
+    if not isinstance(name, str) or not name or name in builtin_names():
+        return
+    try:
+        path = Path(name)
+        if not path.is_absolute() and (path.suffix or "/" in name):
+            table["name"] = str((base_dir / path).resolve())  # type: ignore[index]
+    except (OSError, ValueError):
+        return  # left as written: loading the map reports the problem
+
+
+def loads_config(
+    text: str | bytes, *, source: str = "config", base_dir: Path | None = None
+) -> SweepConfig:
+    """A config from TOML text (or bytes, which must be UTF-8), checked down to each cell.
+
+    A relative map file path is taken relative to ``base_dir`` (default: the working folder).
+    """
     if isinstance(text, bytes):
         if len(text) > MAX_CONFIG_BYTES:
             raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES} bytes; not a config")
@@ -523,6 +575,8 @@ def loads_config(text: str | bytes, *, source: str = "config") -> SweepConfig:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{source}: nested too deeply to be a sweep config") from None
+    if base_dir is not None:
+        _anchor_map_path(data, base_dir)
     config = validate_config(data, source=source)
     try:
         build_cells(config)
@@ -532,7 +586,10 @@ def loads_config(text: str | bytes, *, source: str = "config") -> SweepConfig:
 
 
 def load_config(path: str | Path) -> SweepConfig:
-    """A config from a TOML file (see the module docstring); raises ``ConfigError``."""
+    """A config from a TOML file (see the module docstring); raises ``ConfigError``.
+
+    A map given as a relative file path is found relative to the config file.
+    """
     file = Path(path)
     try:
         size = file.stat().st_size
@@ -543,7 +600,7 @@ def load_config(path: str | Path) -> SweepConfig:
         raise
     except (OSError, ValueError) as exc:
         raise ConfigError(f"{file}: cannot read the config ({exc}); check the path") from None
-    return loads_config(raw, source=str(file))
+    return loads_config(raw, source=str(file), base_dir=file.parent)
 
 
 def dumps_config(config: SweepConfig) -> str:

@@ -1,4 +1,5 @@
-"""Built-in sweeps: the paper's Fig. 4 (MODEL.md §6) and a quick one of the same shape."""
+"""Built-in sweeps: the paper's Fig. 4 (MODEL.md §6), a quick one of the same shape, and the
+calibration study of the assumed learner parameters (``rfseek.experiments.calibration``)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ __all__ = [
 PAPER_SPEEDS_MPS = (1.0, 2.0, 4.0)  # [m/s] *assumed* (MODEL.md §6)
 PAPER_WINDOWS_S = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)  # [s] *assumed* (MODEL.md §6)
 PAPER_EPISODES = 1000  # per point, the paper's
-QUICK_EPISODES = 60  # per point: the whole quick sweep takes about a minute on 2 cores
+QUICK_EPISODES = 100  # per point: the quick sweep takes 30–60 s on 2 cores
 
 # Fig. 4a, 4b, 4c in that order (MODEL.md §6).
 PAPER_NAVIGATORS: tuple[dict[str, object], ...] = (
@@ -54,9 +55,16 @@ def quick_preset() -> SweepConfig:
     return paper_preset().with_changes({"name": "quick", "episodes": QUICK_EPISODES})
 
 
+def _calibration() -> SweepConfig:
+    from .calibration import calibration_preset
+
+    return calibration_preset()
+
+
 _PRESETS: dict[str, Callable[[], SweepConfig]] = {
     "paper": paper_preset,
     "quick": quick_preset,
+    "calibration": _calibration,
 }
 
 

@@ -340,8 +340,9 @@ class SweepStore:
                 runs[-1]["ended_utc"] = now
             manifest["finished_utc"] = now
         else:
-            runs.append({"started_utc": now, "ended_utc": None, **_environment()})
-            manifest.update(_environment())
+            env = _environment()
+            runs.append({"started_utc": now, "ended_utc": None, **env})
+            manifest.update(env)  # the latest run's versions and machine
         atomic_write_text(
             self.root / MANIFEST_FILE, json.dumps(manifest, indent=2, sort_keys=False) + "\n"
         )

@@ -23,7 +23,7 @@ from .store import CellSummary, SweepStore
 __all__ = ["BACKENDS", "SweepMonitor", "SweepOutcome", "run_cell", "run_sweep"]
 
 BACKENDS = ("local", "dask")
-CHUNKS_PER_WORKER = 8  # episodes per run_batch call = 8 × workers: Ctrl-C waits ≤ one chunk
+CHUNKS_PER_WORKER = 32  # episodes per run_batch call = 32 × workers: Ctrl-C waits ≤ one chunk
 
 
 class SweepMonitor(Protocol):

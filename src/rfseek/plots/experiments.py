@@ -3,8 +3,8 @@
 Drawn from a sweep's stored summary alone (``rfseek.experiments.CellSummary`` rows). The
 time plotted is the censored median over all episodes (truncated ones ranked last) with its
 order-statistic 95 % band, never a mean that would treat truncation as finishing at T_max;
-a median beyond T_max is drawn as a triangle on (just above) the T_max line. The small panel below gives
-the success rate (Wilson 95 % bars) of every point; hollow markers flag cells whose success
+a median beyond T_max is drawn as a triangle just above the T_max line. The small panel below
+gives the success rate (Wilson 95 % bars) of every point; hollow markers flag cells whose success
 rate is below ``low_success``.
 """
 
@@ -72,7 +72,14 @@ def convergence_figure(
         low = np.array([x.success_ci_low for x in s])
         high = np.array([x.success_ci_high for x in s])
         ax_ok.errorbar(
-            w, ok, yerr=[ok - low, high - ok], color=color, lw=1.2, capsize=2, marker="o", ms=3.5
+            w,
+            ok,
+            yerr=np.maximum(0.0, [ok - low, high - ok]),
+            color=color,
+            lw=1.2,
+            capsize=2,
+            marker="o",
+            ms=3.5,
         )
     ax.axhline(t_max_s, color="#555555", lw=0.9, ls=":")
     ax.annotate(

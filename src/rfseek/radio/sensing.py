@@ -85,9 +85,9 @@ class Channel:
             )
 
     def samples_per_window(self, window_s: float) -> int:
-        """n = max(1, round(T_S·f_rss)) samples in one averaging window."""
+        """n = max(1, round(T_S·f_rss)) samples in one averaging window (halves round up)."""
         check_positive("window_s", window_s, "s")
-        return max(1, round(window_s * self.sample_rate_hz))
+        return max(1, math.floor(window_s * self.sample_rate_hz + 0.5))
 
 
 @nb.njit(cache=True, nogil=True, inline="always")

@@ -1,0 +1,245 @@
+"""``rfseek compare``: every navigator over speeds, windows and maps, against the oracle.
+
+Each cell (map, navigator, speed, window) is one ``run_batch`` with the same root seed, so
+episode i of every navigator on a map flies the same fading field (common random numbers).
+Written to ``--out``: ``compare.csv`` (one row per cell, the ``Summary`` fields),
+``compare.md`` (per map, navigator and speed: the best window, its success rate, time over
+the oracle's and metres flown; the same table is printed), and ``compare.png`` / ``.pdf``.
+
+The best window of a (map, navigator, speed) is the one with the smallest censored median
+time (truncated episodes ranked last, so a window where most episodes fail is never best),
+ties broken by the higher success rate, then the smaller mean ratio.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+from rfseek.agents import make_agent
+from rfseek.engine import EpisodeSpec, Summary, run_batch, summarize
+from rfseek.errors import ConfigError
+from rfseek.world import load_map
+
+from ._app import app
+
+__all__ = ["CompareCell", "best_windows", "compare_markdown", "parse_list", "run_compare"]
+
+DEFAULT_AGENTS = (
+    "q-varying", "q-fixed", "single-state", "random-walk", "texplore", "texplore-table1",
+    "gradient", "bayes", "bayes-ptx",
+)  # fmt: skip
+CELL_COLUMNS = ("map", "agent", "speed_mps", "window_s")
+
+
+@dataclass(frozen=True)
+class CompareCell:
+    """One cell of a comparison: where, who, how fast, which window, and its summary."""
+
+    map_name: str
+    agent: str
+    speed_mps: float
+    window_s: float
+    summary: Summary
+
+    @property
+    def censored_median_ratio(self) -> float:
+        """Median time over all episodes (truncated ranked last) over the oracle's [-]."""
+        return self.summary.median_time_s / self.summary.oracle_time_s
+
+    def row(self) -> dict[str, object]:
+        """The CSV row: the cell's keys, then every ``Summary`` field."""
+        keys = {"map": self.map_name, "agent": self.agent, "speed_mps": self.speed_mps,
+                "window_s": self.window_s}  # fmt: skip
+        return {**keys, "censored_median_ratio": self.censored_median_ratio,
+                **self.summary.as_dict()}  # fmt: skip
+
+
+def parse_list(option: str, text: str, *, number: bool) -> list[str]:
+    """Split a comma-separated option; numbers must be finite and > 0."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise ConfigError(f"{option} needs at least one value, got {text!r}")
+    if number:
+        for item in items:
+            try:
+                value = float(item)
+            except ValueError:
+                raise ConfigError(f"{option}: {item!r} is not a number") from None
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"{option}: {item!r} must be a finite number > 0")
+    if len(set(items)) != len(items):
+        raise ConfigError(f"{option}: repeated values in {text!r}")
+    return items
+
+
+def run_compare(
+    maps: Sequence[str],
+    agents: Sequence[str],
+    speeds_mps: Sequence[float],
+    windows_s: Sequence[float],
+    *,
+    episodes: int,
+    seed: int,
+    success: str = "state",
+    t_max_s: float = 3600.0,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> list[CompareCell]:
+    """Run every cell and summarise it (map, then navigator, speed, window order)."""
+    plans = [load_map(m) for m in maps]
+    built = {name: make_agent(name) for name in agents}
+    specs = [
+        (plan, name, v, w, EpisodeSpec(plan=plan, agent=built[name], speed_mps=v, window_s=w,
+                                       success=success, t_max_s=t_max_s))
+        for plan in plans for name in agents for v in speeds_mps for w in windows_s
+    ]  # fmt: skip
+    task = None
+    if progress is not None:
+        task = progress.add_task("compare", total=len(specs) * episodes)
+    cells: list[CompareCell] = []
+    for plan, name, v, w, spec in specs:
+        if progress is not None and task is not None:
+            progress.update(task, description=f"{plan.name} · {name} · {v:g} m/s · {w:g} s")
+
+        def advance(k: int) -> None:
+            if progress is not None and task is not None:
+                progress.advance(task, k)
+
+        result = run_batch(spec, episodes, seed, workers=workers, progress=advance)
+        cells.append(CompareCell(plan.name, name, v, w, summarize(result)))
+    return cells
+
+
+def _best_key(cell: CompareCell) -> tuple[float, float, float]:
+    mean = cell.summary.mean_ratio
+    return (
+        cell.summary.median_time_s,
+        -cell.summary.success_rate,
+        mean if math.isfinite(mean) else math.inf,
+    )
+
+
+def best_windows(cells: Sequence[CompareCell]) -> list[CompareCell]:
+    """Per (map, navigator, speed), the cell of the best window (see the module doc)."""
+    groups: dict[tuple[str, str, float], list[CompareCell]] = {}
+    for c in cells:
+        groups.setdefault((c.map_name, c.agent, c.speed_mps), []).append(c)
+    return [min(group, key=_best_key) for group in groups.values()]
+
+
+def _ratio(value: float) -> str:
+    return "> T_max" if value == math.inf else ("–" if math.isnan(value) else f"{value:.2f}×")
+
+
+def compare_markdown(cells: Sequence[CompareCell]) -> str:
+    """Markdown table of the best window of every (map, navigator, speed)."""
+    lines = [
+        "| map | navigator | v [m/s] | best T_S [s] | success | median time / oracle "
+        "| mean time / oracle (successes) | metres flown | windows: median time / oracle |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for best in best_windows(cells):
+        s = best.summary
+        others = sorted(
+            (c for c in cells if (c.map_name, c.agent, c.speed_mps)
+             == (best.map_name, best.agent, best.speed_mps)),
+            key=lambda c: c.window_s,
+        )  # fmt: skip
+        by_window = ", ".join(
+            f"{c.window_s:g} s: {_ratio(c.censored_median_ratio)} ({c.summary.success_rate:.0%})"
+            for c in others
+        )
+        lines.append(
+            f"| {best.map_name} | {best.agent} | {best.speed_mps:g} | {best.window_s:g} | "
+            f"{s.success_rate:.0%} ({s.successes}/{s.n}) | {_ratio(best.censored_median_ratio)} "
+            f"| {_ratio(s.mean_ratio)} | {s.mean_metres_flown:.0f} | {by_window} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_cells(cells: Sequence[CompareCell], path: Path) -> None:
+    """One CSV row per cell, written atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = [c.row() for c in cells]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, path)
+
+
+@app.command("compare")
+def compare_command(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (created if needed).")],
+    episodes: Annotated[int, typer.Option("--episodes", help="Episodes per cell.")] = 10,
+    maps: Annotated[
+        str, typer.Option("--maps", help="Comma-separated built-in map names or map files.")
+    ] = "office-120x75,atrium-80x60",
+    speeds_mps: Annotated[
+        str, typer.Option("--speeds-mps", help="Comma-separated speeds v [m/s].")
+    ] = "1,2,4",
+    windows_s: Annotated[
+        str,
+        typer.Option(
+            "--windows-s", help="Comma-separated windows T_S [s] (paper: 0.25,0.5,1,1.5,2,3,4)."
+        ),
+    ] = "0.5,1,2",
+    agents: Annotated[
+        str, typer.Option("--agents", help="Comma-separated navigators (default: all).")
+    ] = ",".join(DEFAULT_AGENTS),
+    seed: Annotated[int, typer.Option("--seed", help="Root seed (shared by all cells).")] = 0,
+    success: Annotated[
+        str, typer.Option("--success", help="state (s = 1, the paper) or radius (within r_v).")
+    ] = "state",
+    t_max_s: Annotated[float, typer.Option("--t-max-s", help="Flight-time limit [s].")] = 3600.0,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Threads per cell (default: all cores).")
+    ] = None,
+) -> None:
+    """Compare navigators: time over the oracle's, success and metres flown; table and figure."""
+    if episodes < 1:
+        raise ConfigError(f"--episodes must be >= 1, got {episodes}")
+    map_list = parse_list("--maps", maps, number=False)
+    agent_list = parse_list("--agents", agents, number=False)
+    speeds = [float(v) for v in parse_list("--speeds-mps", speeds_mps, number=True)]
+    windows = [float(w) for w in parse_list("--windows-s", windows_s, number=True)]
+    console = Console()
+    start = time.perf_counter()
+    with Progress(
+        "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+        TimeElapsedColumn(), console=console, transient=True,
+    ) as bar:  # fmt: skip
+        cells = run_compare(
+            map_list, agent_list, speeds, windows, episodes=episodes, seed=seed,
+            success=success, t_max_s=t_max_s, workers=workers, progress=bar,
+        )  # fmt: skip
+    wall_s = time.perf_counter() - start
+    from rfseek.plots.compare import compare_figure
+    from rfseek.plots.style import save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_cells(cells, out / "compare.csv")
+    table = compare_markdown(cells)
+    header = (
+        f"# rfseek compare: {episodes} episodes per cell, seed {seed}, success rule "
+        f"`{success}`, T_max {t_max_s:g} s; wall {wall_s:.1f} s\n\n"
+    )
+    (out / "compare.md").write_text(header + table)
+    written = save_figure(compare_figure(cells), out / "compare.png", pdf=True)
+    typer.echo(header + table)
+    console.print(
+        f"written: {out / 'compare.csv'}, {out / 'compare.md'}, "
+        + ", ".join(str(p) for p in written)
+    )

@@ -1,0 +1,123 @@
+"""The calibration study: ε, γ and the α schedule of the Fig. 4a learner, and how to pick one.
+
+MODEL.md §4 marks ε = 0.1, γ = 0.9 and the varying-α schedule (0.1 at s' = 10 rising to 1.0
+at s' = 1) as *assumed*. The ``calibration`` preset varies them one at a time around those
+defaults (the ``default`` navigator), on the paper's map, channel and speeds, at the windows
+where the paper's obstacle rule leaves the source reachable at every speed (v·T_S < 6 m).
+
+``pick_best`` reads a stored summary and ranks the settings: in every cell (speed × window)
+the navigators are ranked by censored median time (ties: higher success rate), and the best
+setting has the lowest mean rank. It also counts, against ``default``, the cells it wins
+and loses by disjoint 95 % intervals (``claims.compare``), so a "best" that is no better
+than the default within the noise is reported as such.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from rfseek.errors import ConfigError
+
+from .claims import compare
+from .config import SweepConfig, validate_config
+from .presets import PAPER_SPEEDS_MPS
+from .store import CellSummary
+
+__all__ = [
+    "CALIBRATION_EPISODES",
+    "CALIBRATION_WINDOWS_S",
+    "DEFAULT_LABEL",
+    "CalibrationChoice",
+    "calibration_preset",
+    "pick_best",
+]
+
+DEFAULT_LABEL = "default"
+CALIBRATION_WINDOWS_S = (0.5, 1.0)  # [s]: v·T_S ≤ 4 m at v ≤ 4 m/s, below the lattice limit
+CALIBRATION_EPISODES = 300  # per cell
+EPSILONS = (0.02, 0.05, 0.2, 0.3)  # besides the default 0.1
+GAMMAS = (0.5, 0.7, 0.99)  # besides the default 0.9
+ALPHA_SCHEDULES: tuple[tuple[str, dict[str, object]], ...] = (
+    ("alpha0.3-1", {"alpha_worst": 0.3, "alpha_best": 1.0}),
+    ("alpha0.5-1", {"alpha_worst": 0.5, "alpha_best": 1.0}),
+    ("alpha0.1-0.5", {"alpha_worst": 0.1, "alpha_best": 0.5}),
+    ("fixed0.5", {"learning_rate": "fixed", "alpha": 0.5}),
+    ("fixed1", {"learning_rate": "fixed", "alpha": 1.0}),
+)
+
+
+def calibration_navigators() -> list[dict[str, object]]:
+    """The default learner and its one-at-a-time variations."""
+    navs: list[dict[str, object]] = [{"name": "q-varying", "label": DEFAULT_LABEL}]
+    navs += [{"name": "q-varying", "label": f"eps{e:g}", "epsilon": e} for e in EPSILONS]
+    navs += [{"name": "q-varying", "label": f"gamma{g:g}", "gamma": g} for g in GAMMAS]
+    navs += [{"name": "q-varying", "label": label, **ch} for label, ch in ALPHA_SCHEDULES]
+    return navs
+
+
+def calibration_preset() -> SweepConfig:
+    """13 settings × 3 speeds × 2 windows × 300 episodes on the paper preset's world."""
+    return validate_config(
+        {
+            "name": "calibration",
+            "episodes": CALIBRATION_EPISODES,
+            "seed": 0,
+            "speeds_mps": list(PAPER_SPEEDS_MPS),
+            "windows_s": list(CALIBRATION_WINDOWS_S),
+            "map": {"name": "office-120x75"},
+            "navigators": calibration_navigators(),
+        },
+        source="preset calibration",
+    )
+
+
+@dataclass(frozen=True)
+class CalibrationChoice:
+    """The chosen setting and the numbers behind the choice."""
+
+    best: str  # navigator label
+    mean_rank: dict[str, float]  # label → mean rank over cells (1 = best)
+    wins: int  # cells where ``best`` beats the default (disjoint 95 % intervals)
+    losses: int  # cells where the default beats ``best``
+    cells: int  # cells compared
+
+    @property
+    def better_than_default(self) -> bool:
+        """Whether the choice beats the default somewhere and loses nowhere."""
+        return self.best != DEFAULT_LABEL and self.wins > 0 and self.losses == 0
+
+
+def _key(row: CellSummary) -> tuple[float, float]:
+    return (row.summary.median_time_s, -row.summary.success_rate)
+
+
+def pick_best(rows: Sequence[CellSummary]) -> CalibrationChoice:
+    """The setting with the lowest mean rank over the cells (see the module docstring)."""
+    cells: dict[tuple[float, float], list[CellSummary]] = {}
+    for r in rows:
+        cells.setdefault((r.speed_mps, r.window_s), []).append(r)
+    if not cells:
+        raise ConfigError("no summary rows: run the calibration sweep first")
+    ranks: dict[str, list[float]] = {}
+    for group in cells.values():
+        ordered = sorted(group, key=_key)
+        k = 0
+        while k < len(ordered):  # equal keys share their mean rank
+            j = k
+            while j + 1 < len(ordered) and _key(ordered[j + 1]) == _key(ordered[k]):
+                j += 1
+            for r in ordered[k : j + 1]:
+                ranks.setdefault(r.navigator, []).append((k + j) / 2 + 1)
+            k = j + 1
+    mean_rank = {label: sum(v) / len(v) for label, v in ranks.items()}
+    best = min(mean_rank, key=lambda label: (mean_rank[label], label != DEFAULT_LABEL, label))
+    wins = losses = compared = 0
+    for group in cells.values():
+        mine = next((r for r in group if r.navigator == best), None)
+        base = next((r for r in group if r.navigator == DEFAULT_LABEL), None)
+        if mine is None or base is None:
+            continue
+        c = compare(mine, base)
+        wins, losses, compared = wins + (c > 0), losses + (c < 0), compared + 1
+    return CalibrationChoice(best, mean_rank, wins, losses, compared)
