@@ -7,7 +7,7 @@ OUT    ?= out
 # so that pip does not fetch a multi-GB CUDA build.
 TORCH  ?= torch==2.13.0
 
-.PHONY: run test lint bench clean
+.PHONY: run reproduce test lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -22,9 +22,13 @@ $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev,sb3]'
 	touch $@ $(VENV)/.run-installed
 
-## run: the main job on the built-in defaults
+## run: the main job on the built-in defaults: reproduce the paper (quick preset, minutes)
 run: $(VENV)/.run-installed
-	$(BIN)/rfseek rss-trace --out $(OUT)/rss_trace.png --csv $(OUT)/rss_trace.csv
+	$(BIN)/rfseek reproduce --preset quick --out $(OUT)/reproduce-quick
+
+## reproduce: the full paper preset (1000 episodes per point)
+reproduce: $(VENV)/.run-installed
+	$(BIN)/rfseek reproduce --preset paper --out $(OUT)/reproduce-paper
 
 ## test: lint, type-check and the full test suite
 test: $(VENV)/.dev-installed

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,8 +52,11 @@ def censored_median_s(spec: EpisodeSpec, n: int, seed: int) -> tuple[float, floa
 
 
 def assert_beats_random_walk(agent: PythonAgent, *, seeds: tuple[int, ...] = (1, 2)) -> None:
-    """Median time on toy at most half the random walk's, success at least as high."""
-    common = {"plan": TOY, "speed_mps": 1.0, "window_s": 1.0, "t_max_s": 400.0}
+    """On toy: median time under 0.3× the random walk's (itself capped at T_max), and success
+    at least the random walk's and 90 %. (The random walk's median is beyond T_max = 400 s,
+    with about a third of its episodes finishing; the navigators here take 20–80 s.)"""
+    t_max_s = 400.0
+    common = {"plan": TOY, "speed_mps": 1.0, "window_s": 1.0, "t_max_s": t_max_s}
     for seed in seeds:
         rw_median, rw_ok = censored_median_s(
             EpisodeSpec(agent=make_agent("random-walk"), **common),  # type: ignore[arg-type]
@@ -62,9 +64,8 @@ def assert_beats_random_walk(agent: PythonAgent, *, seeds: tuple[int, ...] = (1,
             seed,
         )
         median, ok = censored_median_s(EpisodeSpec(agent=agent, **common), 30, seed)  # type: ignore[arg-type]
-        assert math.isfinite(median)
-        assert median <= 0.5 * rw_median
-        assert ok >= rw_ok
+        assert median <= 0.3 * min(rw_median, t_max_s)
+        assert ok >= max(rw_ok, 0.9)
 
 
 def assert_repeats_exactly(agent: PythonAgent) -> None:
@@ -138,7 +139,7 @@ def test_bayes_agent_validates_and_registers() -> None:
     assert make_agent("bayes", grid_m=2.0).grid_m == 2.0  # type: ignore[union-attr]
     with pytest.raises(ConfigError, match="grid_m"):
         make_agent("bayes", grid_m=-1.0)
-    with pytest.raises(ConfigError, match="valid: .*decorrelation_wavelengths"):
+    with pytest.raises(ConfigError, match=r"valid: .*decorrelation_wavelengths"):
         make_agent("bayes", alfa=1.0)
     with pytest.raises(ConfigError, match="p_tx_range_dbm"):
         BayesAgent(p_tx_range_dbm=(5.0, -5.0))
@@ -217,3 +218,9 @@ def test_bayes_is_near_the_oracle_on_toy() -> None:
 @pytest.mark.parametrize("agent", [BayesAgent(), BayesAgent(estimate_p_tx=True)])
 def test_bayes_repeats_exactly(agent: BayesAgent) -> None:
     assert_repeats_exactly(agent)
+
+
+def test_bayes_refuses_exact_readings_without_a_model_floor() -> None:
+    spec = EpisodeSpec(plan=TOY, channel=Channel(fading=Fading(generator="none")))
+    with pytest.raises(ConfigError, match="model_sigma_db"):
+        BayesAgent(model_sigma_db=0.0).navigator(spec, np.random.default_rng(0))

@@ -21,7 +21,8 @@ Likelihood of one window average P̄ [dBm] under a hypothesised source c (MODEL.
   b = 10·log10(e)·(ψ(n) − ln n), σ = 10·log10(e)·√ψ′(n) for the linear average (the log of
   a Gamma(n, 1/n) variable). No fading (``generator = none``): b = σ = 0.
 - σ_model: a floor for what the model leaves out (finite sum of sinusoids, fades revisited
-  when the UAV flies over the same spot, samples within ℓ_c treated as independent).
+  when the UAV flies over the same spot, samples within ℓ_c treated as independent). Rician
+  fading (K > 0) is treated as Rayleigh, whose spread is the larger: conservative.
 
 ``bayes-ptx`` does not know P_tx either: it is uniform on ``p_tx_range_dbm`` and, being an
 additive offset in dB, is marginalised analytically per hypothesis from the sufficient
@@ -33,8 +34,9 @@ Planning: each epoch the navigator takes the most probable hypothesis (MAP) as i
 and flies the feasible heading whose end point has the smallest geodesic distance to it
 through free space (a distance field over the floor plan's cells, 8-connected, no corner
 cutting), plus a small penalty for end points it has already visited (so it never
-oscillates between two points). Feasible means the obstacle rule will fly it as chosen: the
-whole leg is free (``redraw``) or, with ``stop``, it covers at least a margin.
+oscillates between two points); when no heading gains on the field it looks two moves
+ahead. Feasible means the obstacle rule will fly it as chosen: the whole leg is free
+(``redraw``) or, with ``stop``, it covers at least a margin.
 """
 
 from __future__ import annotations
@@ -282,6 +284,10 @@ class BayesAgent:
 
     def navigator(self, spec: EpisodeSpec, rng: np.random.Generator) -> BayesNavigator:
         """A fresh filter with a uniform prior over the free space of ``spec.plan``."""
+        if spec.channel.fading.generator == "none" and self.model_sigma_db == 0.0:
+            raise ConfigError(
+                "bayes: without fading the readings are exact; set model_sigma_db > 0 dB"
+            )
         return BayesNavigator(self, spec)
 
 
@@ -349,8 +355,6 @@ class BayesNavigator(Navigator):
         n_eff = min(float(spec.n_samples), 1.0 + travelled / self.decorrelation_m)
         bias, fade_sd = fade_stats_db(spec.channel, n_eff)
         w = 1.0 / (fade_sd**2 + self.params.model_sigma_db**2)
-        if not math.isfinite(w):
-            raise ConfigError("bayes: model_sigma_db must be > 0 when the fading is 'none'")
         resid = r.rss_avg_dbm - (bias - self._mean_pathloss_db(x0, y0, r))
         self.s0 += w
         self.s1 += w * resid
@@ -377,21 +381,42 @@ class BayesNavigator(Navigator):
         """Index of the hypothesis the navigator heads for (the MAP)."""
         return int(np.argmax(self.log_posterior()))
 
-    def choose(self, rng: np.random.Generator) -> int:
-        """The feasible heading that brings the UAV closest to the MAP source through free space."""
+    def _moves(
+        self, x_m: float, y_m: float
+    ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         spec = self.spec
-        plan = spec.plan
-        goal = self.grid.cell_index[self.target()]
-        field = geodesic_field(plan, self.params.grid_m, int(goal))
-        feasible, ex, ey = heading_moves(
-            self.walls, plan.cell_m, self.x_m, self.y_m, spec.step_m,
+        return heading_moves(
+            self.walls, spec.plan.cell_m, x_m, y_m, spec.step_m,
             stop_rule=spec.obstacle_rule == "stop", stop_margin_m=spec.stop_margin_m,
         )  # fmt: skip
+
+    def choose(self, rng: np.random.Generator) -> int:
+        """The feasible heading that brings the UAV closest to the MAP source through free space.
+
+        Cost of a heading: the distance field at its end point, plus ``revisit_penalty``
+        steps per earlier visit of that block. When no heading gains a quarter step on the
+        field (a turn too tight for the step, or the lattice of reachable points missing the
+        target), the cost looks one move further: the best end point reachable in two moves.
+        """
+        spec = self.spec
+        plan = spec.plan
+        shape = self.walls.shape
+        goal = self.grid.cell_index[self.target()]
+        field = geodesic_field(plan, self.params.grid_m, int(goal))
+        feasible, ex, ey = self._moves(self.x_m, self.y_m)
         if not feasible.any():
             return int(rng.integers(0, N_HEADINGS))
         ends = np.flatnonzero(feasible)
-        cost = np.full(N_HEADINGS, np.inf)
-        cost[ends] = field_at(field, self.walls.shape, plan.cell_m, ex[ends], ey[ends])
+        reach = np.full(N_HEADINGS, np.inf)
+        reach[ends] = field_at(field, shape, plan.cell_m, ex[ends], ey[ends])
+        here = field_at(field, shape, plan.cell_m, np.array([self.x_m]), np.array([self.y_m]))
+        if not reach.min() < here[0] - 0.25 * spec.step_m:
+            for a in ends:
+                ok2, ex2, ey2 = self._moves(float(ex[a]), float(ey[a]))
+                if ok2.any():
+                    further = field_at(field, shape, plan.cell_m, ex2[ok2], ey2[ok2]).min()
+                    reach[a] = min(reach[a], float(further))
+        cost = reach.copy()
         for a in ends:
             seen = self.visits.get(self._block_at(ex[a], ey[a]), 0)
             cost[a] += self.params.revisit_penalty * spec.step_m * seen

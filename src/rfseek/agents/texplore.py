@@ -15,9 +15,9 @@ TEXPLORE learns a model of the task from experience and plans over it:
 - Planning: UCT (Kocsis & Szepesvári 2006) over the learned model from the current state,
   ``n_rollouts`` rollouts of depth ``max_depth`` each epoch, with values and counts per
   (depth, state, action) and the UCB bonus 2·R_b·√(ln N(s)/N(s, a)), R_b the range of the
-  returns under the model (or ``reward_bound_db``);
-  returns discounted by γ and backed up as λ-returns. The navigator flies the heading with the best planned value
-  (ties drawn at random).
+  returns under the model (or ``reward_bound_db``); returns discounted by γ and backed up as
+  λ-returns. The navigator flies the heading with the best planned value (ties drawn at
+  random).
 
 Defaults follow the authors' code where it gives them (5 trees, each sample to each tree with
 probability 0.55, γ = 0.99); the rest (R_b, rollouts, depth, λ, refits, memory, split

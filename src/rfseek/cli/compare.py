@@ -51,6 +51,7 @@ class CompareCell:
     speed_mps: float
     window_s: float
     summary: Summary
+    wall_s: float = math.nan  # time the cell took to run [s]
 
     @property
     def censored_median_ratio(self) -> float:
@@ -62,7 +63,7 @@ class CompareCell:
         keys = {"map": self.map_name, "agent": self.agent, "speed_mps": self.speed_mps,
                 "window_s": self.window_s}  # fmt: skip
         return {**keys, "censored_median_ratio": self.censored_median_ratio,
-                **self.summary.as_dict()}  # fmt: skip
+                **self.summary.as_dict(), "wall_s": self.wall_s}  # fmt: skip
 
 
 def parse_list(option: str, text: str, *, number: bool) -> list[str]:
@@ -116,8 +117,10 @@ def run_compare(
             if progress is not None and task is not None:
                 progress.advance(task, k)
 
+        start = time.perf_counter()
         result = run_batch(spec, episodes, seed, workers=workers, progress=advance)
-        cells.append(CompareCell(plan.name, name, v, w, summarize(result)))
+        wall_s = time.perf_counter() - start
+        cells.append(CompareCell(plan.name, name, v, w, summarize(result), wall_s))
     return cells
 
 

@@ -1,4 +1,5 @@
-"""``rfseek sweep``, ``rfseek config show`` and ``rfseek reproduce``: sweeps into a store."""
+"""``rfseek sweep``, ``config show``, ``reproduce`` and ``plot``: sweeps into a store, and
+their figures and reports (``report.html``; ``report.md`` for a reproduction)."""
 
 from __future__ import annotations
 
@@ -104,6 +105,7 @@ def sweep_command(
 ) -> None:
     """Run every navigator × speed × window cell of a sweep into a result folder."""
     from rfseek.experiments import run_sweep
+    from rfseek.experiments.report_html import redraw_folder
 
     cfg = _load(config)
     if backend not in ("local", "dask"):
@@ -127,6 +129,8 @@ def sweep_command(
         f"{len(outcome.ran)} cells run, {len(outcome.skipped)} already stored; "
         f"summary: {escape(str(out / 'summary.csv'))}"
     )
+    written = redraw_folder(out)
+    console.print(f"report: {escape(str(written[-1]))} (figures in {escape(str(out / 'figures'))})")
 
 
 def _interrupted(console: Console, out: Path, argv: list[str], *, add_resume: bool) -> None:
@@ -168,7 +172,8 @@ def reproduce_command(
         float | None, typer.Option("--t-max-s", hidden=True, help="Override T_max [s] (tests).")
     ] = None,
 ) -> None:
-    """Run the paper's sweep (resumable) and write Fig. 2, Fig. 4a–c and report.md."""
+    """Run the paper's sweep (resumable); write Fig. 2, Fig. 4a–c, report.md and report.html."""
+    from rfseek.experiments.report_html import write_report_html
     from rfseek.experiments.reproduce import reproduce, reproduce_config
 
     cfg = reproduce_config(preset_name, episodes=episodes, t_max_s=t_max_s)
@@ -183,5 +188,25 @@ def reproduce_command(
         except KeyboardInterrupt:
             progress.stop()
             _interrupted(console, out, sys.argv[1:], add_resume=False)
+    written.append(write_report_html(out))
     for path in written:
+        console.print(f"wrote {escape(str(path))}")
+
+
+@app.command("plot")
+def plot_command(
+    folder: Annotated[
+        Path, typer.Argument(help="A sweep folder: the --out of rfseek sweep or reproduce.")
+    ],
+) -> None:
+    """Redraw a sweep's figures (PNG, PDF) and reports from its stored tables; runs nothing.
+
+    Writes figures/ and report.html; for a reproduce folder Fig. 2, 4a–c and report.md too.
+
+    A sweep still running or interrupted is drawn from its finished cells.
+    """
+    from rfseek.experiments.report_html import redraw_folder
+
+    console = Console()
+    for path in redraw_folder(folder):
         console.print(f"wrote {escape(str(path))}")

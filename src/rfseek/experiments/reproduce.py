@@ -14,9 +14,11 @@ then calls ``redraw``, which rebuilds every figure and ``report.md`` from the fo
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,15 +34,27 @@ from .claims import (
     ClaimResult,
     evaluate_claims,
 )
-from .config import SweepConfig, build_cells, loads_config
+from .config import SweepConfig, build_cells, config_differences, loads_config
 from .presets import paper_preset, preset
-from .store import CONFIG_FILE, MANIFEST_FILE, CellSummary, read_summary
+from .store import CONFIG_FILE, MANIFEST_FILE, CellSummary, atomic_write_text, read_summary
 from .sweep import SweepMonitor, run_sweep
 
-__all__ = ["FIGURES_DIR", "REPORT_FILE", "redraw", "reproduce", "reproduce_config"]
+__all__ = [
+    "FIGURES_DIR",
+    "REPORT_FILE",
+    "NavigatorRow",
+    "SettingRow",
+    "is_reproduction",
+    "mark_reproduction",
+    "redraw",
+    "reproduce",
+    "reproduce_config",
+]
 
 FIGURES_DIR = "figures"
 REPORT_FILE = "report.md"
+FIG2_FILE = "fig2_rss.png"
+REPORT_KEY, REPRODUCE_KIND = "report", "reproduce"  # the manifest's mark of a reproduction
 FIG2_START_DISTANCE_M = 100.0  # as ``rfseek rss-trace``: start 100 m from the source
 FIG2_DURATION_S = 20.0  # [s] of flight per speed
 LOW_SUCCESS = 0.9  # cells below this success rate are flagged in the figures and tables
@@ -92,9 +106,58 @@ def reproduce(
     workers: int | None = None,
     monitor: SweepMonitor | None = None,
 ) -> list[Path]:
-    """Run (or resume) the sweep into ``out``, then write the figures and the report."""
-    run_sweep(config, out, resume=True, workers=workers, monitor=monitor)
+    """Run (or resume) the sweep into ``out``, then write the figures and the report.
+
+    The folder is marked as a reproduction in its manifest (also when interrupted), so that
+    ``rfseek plot`` redraws it with the claims.
+    """
+    try:
+        run_sweep(config, out, resume=True, workers=workers, monitor=monitor)
+    except KeyboardInterrupt:
+        mark_reproduction(out, config)
+        raise
+    mark_reproduction(out, config)
     return redraw(out)
+
+
+def mark_reproduction(root: str | os.PathLike[str], config: SweepConfig) -> None:
+    """Record ``"report": "reproduce"`` in the manifest of a folder that holds ``config``."""
+    folder = Path(root)
+    try:
+        stored = loads_config((folder / CONFIG_FILE).read_bytes(), source=CONFIG_FILE)
+        manifest = json.loads((folder / MANIFEST_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return  # the sweep never opened its store: nothing to mark
+    if config_differences(stored, config) or not isinstance(manifest, dict):
+        return
+    if manifest.get(REPORT_KEY) != REPRODUCE_KIND:
+        manifest[REPORT_KEY] = REPRODUCE_KIND
+        atomic_write_text(folder / MANIFEST_FILE, json.dumps(manifest, indent=2) + "\n")
+
+
+def is_reproduction(root: str | os.PathLike[str]) -> bool:
+    """Whether ``reproduce`` made the folder: its manifest's mark, or an earlier ``report.md``."""
+    folder = Path(root)
+    try:
+        manifest = json.loads((folder / MANIFEST_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        manifest = {}
+    marked = isinstance(manifest, dict) and manifest.get(REPORT_KEY) == REPRODUCE_KIND
+    return marked or (folder / REPORT_FILE).is_file()
+
+
+def fig4_targets(
+    config: SweepConfig, rows: Sequence[CellSummary], folder: Path
+) -> list[tuple[str, str, Path]]:
+    """(letter, navigator label, PNG path) of each Fig. 4 panel that has stored cells."""
+    targets = []
+    for k, nav in enumerate(config.navigators):
+        label = nav.resolved_label
+        if not any(r.navigator == label for r in rows):
+            continue
+        letter = chr(ord("a") + k) if k < 26 else str(k)
+        targets.append((letter, label, folder / FIGURES_DIR / f"fig4{letter}_{label}.png"))
+    return targets
 
 
 def redraw(root: str | os.PathLike[str]) -> list[Path]:
@@ -102,15 +165,10 @@ def redraw(root: str | os.PathLike[str]) -> list[Path]:
     folder = Path(root)
     config = loads_config((folder / CONFIG_FILE).read_bytes(), source=str(folder / CONFIG_FILE))
     rows = read_summary(folder)
-    written = _fig2(config, folder / FIGURES_DIR / "fig2_rss.png")
+    written = _fig2(config, folder / FIGURES_DIR / FIG2_FILE)
     figures: list[tuple[str, str, list[Path]]] = []
-    for k, nav in enumerate(config.navigators):
-        label = nav.resolved_label
-        mine = [r for r in rows if r.navigator == label]
-        if not mine:
-            continue
-        letter = chr(ord("a") + k) if k < 26 else str(k)
-        paths = _fig4(config, mine, letter, folder / FIGURES_DIR / f"fig4{letter}_{label}.png")
+    for letter, label, png in fig4_targets(config, rows, folder):
+        paths = _fig4(config, [r for r in rows if r.navigator == label], letter, png)
         figures.append((letter, label, paths))
         written.extend(paths)
     report = folder / REPORT_FILE
@@ -179,34 +237,53 @@ def _value(v: Any) -> str:
     return str(v)
 
 
-def _settings(config: SweepConfig) -> list[str]:
+@dataclass(frozen=True)
+class SettingRow:
+    """One setting of the report: its value, where it comes from, and the paper preset's."""
+
+    key: str  # dotted, as in config.toml
+    value: str
+    source: str  # PROVENANCE (inline markdown: ``*assumed*``)
+    paper: str | None  # the paper preset's value where it differs; None: the same
+
+
+@dataclass(frozen=True)
+class NavigatorRow:
+    """One navigator of the report with its resolved agent parameters ("—": not a Q-table)."""
+
+    navigator: str
+    agent: str
+    states: str
+    epsilon: str
+    gamma: str
+    learning_rate: str
+    source: str
+
+
+def setting_rows(config: SweepConfig) -> list[SettingRow]:
+    """Every scalar setting of ``config`` (not the navigators), against the paper preset."""
     paper = _flat(paper_preset())
-    lines = [
-        "| setting | value | source | vs. the paper preset |",
-        "|---|---|---|---|",
-    ]
+    rows = []
     for key, value in _flat(config).items():
         if key == "name":
             continue
         source = PROVENANCE.get(key, "rfseek default")
-        same = (
-            "same" if paper.get(key) == value else f"**changed** (paper: {_value(paper.get(key))})"
-        )
-        lines.append(f"| `{key}` | {_value(value)} | {source} | {same} |")
-    lines += ["", "Navigators (resolved agent parameters):", ""]
-    lines += [
-        "| navigator | agent | states | ε | γ | learning rate | source |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    cells = build_cells(config)
+        differs = None if paper.get(key) == value else _value(paper.get(key))
+        rows.append(SettingRow(key, _value(value), source, differs))
+    return rows
+
+
+def navigator_rows(config: SweepConfig) -> list[NavigatorRow]:
+    """One row per navigator: its agent and the parameters it resolves to."""
+    rows: list[NavigatorRow] = []
     seen: set[str] = set()
-    for cell in cells:
+    for cell in build_cells(config):
         if cell.navigator in seen:
             continue
         seen.add(cell.navigator)
         ag = cell.spec.agent
         if not isinstance(ag, TabularAgent):
-            lines.append(f"| {cell.navigator} | {cell.agent} | — | — | — | — | rfseek |")
+            rows.append(NavigatorRow(cell.navigator, cell.agent, "—", "—", "—", "—", "rfseek"))
             continue
         if ag.kind == "random-walk":
             rate, src = "—", "rfseek baseline"
@@ -216,27 +293,60 @@ def _settings(config: SweepConfig) -> list[str]:
         else:
             rate = f"varying α: {ag.alpha_worst:g} (s' = 10) → {ag.alpha_best:g} (s' = 1)"
             src = PROVENANCE["agent.varying"]
+        source = f"ε, γ {PROVENANCE['agent.epsilon']}; α {src}; states {PROVENANCE['agent.states']}"
+        rows.append(
+            NavigatorRow(
+                cell.navigator,
+                cell.agent,
+                str(ag.states),
+                f"{ag.epsilon:g}",
+                f"{ag.gamma:g}",
+                rate,
+                source,
+            )
+        )
+    return rows
+
+
+def _settings(config: SweepConfig) -> list[str]:
+    lines = [
+        "| setting | value | source | vs. the paper preset |",
+        "|---|---|---|---|",
+    ]
+    for row in setting_rows(config):
+        same = "same" if row.paper is None else f"**changed** (paper: {row.paper})"
+        lines.append(f"| `{row.key}` | {row.value} | {row.source} | {same} |")
+    lines += ["", "Navigators (resolved agent parameters):", ""]
+    lines += [
+        "| navigator | agent | states | ε | γ | learning rate | source |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for n in navigator_rows(config):
         lines.append(
-            f"| {cell.navigator} | {cell.agent} | {ag.states} | {ag.epsilon:g} | {ag.gamma:g} "
-            f"| {rate} | ε, γ {PROVENANCE['agent.epsilon']}; α {src}; states "
-            f"{PROVENANCE['agent.states']} |"
+            f"| {n.navigator} | {n.agent} | {n.states} | {n.epsilon} | {n.gamma} "
+            f"| {n.learning_rate} | {n.source} |"
         )
     return lines
 
 
-def _t(x: float) -> str:
+def time_text(x: float) -> str:
+    """A time [s] for the tables: ``—`` undefined, ``> T_max`` censored, ``−∞`` no lower bound."""
     if math.isnan(x):
         return "—"
-    return "> T_max" if math.isinf(x) else f"{x:.0f}"
+    if math.isinf(x):
+        return "> T_max" if x > 0 else "−∞"
+    return f"{x:.0f}"
 
 
-def _ratio(time_s: float, oracle_s: float) -> str:
+def ratio_text(time_s: float, oracle_s: float) -> str:
+    """A time as a multiple of the oracle's (shortest-flight) time."""
     if math.isinf(time_s):
         return "> T_max / oracle"
     return f"{time_s / oracle_s:.1f}" if oracle_s > 0 else "—"
 
 
-def _note(row: CellSummary) -> str:
+def cell_note(row: CellSummary) -> str:
+    """Why a cell's numbers need care: low success, censored median, lattice truncation."""
     s = row.summary
     notes = []
     if s.success_rate < LOW_SUCCESS:
@@ -258,18 +368,18 @@ def _table(rows: Sequence[CellSummary]) -> list[str]:
         s = r.summary
         lines.append(
             f"| {r.speed_mps:g} | {r.window_s:g} | {r.step_m:g} | {s.n} | {s.success_rate:.0%} "
-            f"[{s.success_ci_low:.0%}, {s.success_ci_high:.0%}] | {_t(s.median_time_s)} "
-            f"[{_t(s.median_time_ci_low_s)}, {_t(s.median_time_ci_high_s)}] "
-            f"| {_t(s.mean_time_s)} [{_t(s.mean_time_ci_low_s)}, {_t(s.mean_time_ci_high_s)}] "
-            f"| {s.oracle_time_s:.0f} | {_ratio(s.median_time_s, s.oracle_time_s)} "
-            f"| {_note(r)} |"
+            f"[{s.success_ci_low:.0%}, {s.success_ci_high:.0%}] | {time_text(s.median_time_s)} "
+            f"[{time_text(s.median_time_ci_low_s)}, {time_text(s.median_time_ci_high_s)}] "
+            f"| {time_text(s.mean_time_s)} [{time_text(s.mean_time_ci_low_s)}, "
+            f"{time_text(s.mean_time_ci_high_s)}] "
+            f"| {s.oracle_time_s:.0f} | {ratio_text(s.median_time_s, s.oracle_time_s)} "
+            f"| {cell_note(r)} |"
         )
     return lines
 
 
-def _manifest_line(folder: Path) -> str:
-    import json
-
+def manifest_line(folder: Path) -> str:
+    """Versions, machine and run times from the folder's manifest, in one line."""
     try:
         m = json.loads((folder / MANIFEST_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -297,7 +407,7 @@ def _report(
         f"{len(rows)} of {total} cells stored, {config.episodes} episodes each, root seed "
         f"{config.seed}, map `{config.map.name}`.",
         "",
-        _manifest_line(folder),
+        manifest_line(folder),
         "",
         "How to read the numbers: the time of a cell is the **censored median** of the "
         "convergence time over all its episodes, episodes truncated at T_max ranked last "

@@ -62,7 +62,8 @@ def compare_figure(cells: Sequence[CompareCell], *, title: str | None = None) ->
                             for v in speeds])  # fmt: skip
             high = np.array([by_speed[v].summary.success_ci_high if v in by_speed else np.nan
                              for v in speeds])  # fmt: skip
-            ax_ok.errorbar(xs, ok, yerr=[ok - low, high - ok], fmt="o", color=color, ms=3,
+            err = np.clip([ok - low, high - ok], 0.0, None)
+            ax_ok.errorbar(xs, ok, yerr=err, fmt="o", color=color, ms=3,
                            lw=1.0, capsize=1.5)  # fmt: skip
         ax.axhline(1.0, color="#333333", lw=0.9)
         ax.axhline(TARGET_RATIO, color="#333333", lw=0.8, ls="--")

@@ -1,0 +1,184 @@
+"""``report.html``: one self-contained page, checked as written and as a browser renders it.
+
+The browser test drives Debian's ``chromium`` headless, without Python dependencies: a copy
+of the page gets a small script that, after ``load``, writes what it found (images decoded,
+rows of the claims table) into the DOM, and ``--dump-dom`` prints that DOM. A screenshot of
+the page itself (1280 × 2000 px) is kept as the test's artefact: in pytest's ``tmp_path``
+(the path is printed; see it with ``pytest -s`` or ``-rA``) and, when the environment
+variable ``RFSEEK_ARTIFACTS`` names a folder, copied there as
+``report_html_<kind>.png``. Without chromium the test skips, except in CI (``CI=true``),
+where it fails: install it with ``apt-get install chromium``.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from rfseek.experiments import read_summary, run_sweep
+from rfseek.experiments.claims import evaluate_claims
+from rfseek.experiments.report_html import HTML_FILE, redraw_folder, write_report_html
+from rfseek.experiments.reproduce import reproduce
+
+from .conftest import tiny_config
+
+CHROMIUM_TIMEOUT_S = 60.0
+SCREENSHOT_SIZE = "1280,2000"  # [px] width, height
+CHECK_SCRIPT = """<script>
+window.addEventListener("load", function () {
+  var images = Array.prototype.slice.call(document.images);
+  var out = document.createElement("pre");
+  out.id = "rfseek-check";
+  out.textContent = JSON.stringify({
+    images: images.length,
+    loaded: images.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length,
+    widths: images.map(function (i) { return i.naturalWidth; }),
+    claims: document.querySelectorAll("#claims-table tbody tr").length,
+    verdicts: Array.prototype.map.call(
+      document.querySelectorAll("#claims-table tbody tr"),
+      function (r) { return r.getAttribute("data-verdict"); }),
+  });
+  document.body.appendChild(out);
+});
+</script>
+"""
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A plain sweep folder and a reproduction of the same tiny config, with their pages."""
+    root = tmp_path_factory.mktemp("report_html")
+    config = tiny_config(episodes=3)
+    sweep = root / "sweep"
+    run_sweep(config, sweep)
+    redraw_folder(sweep)
+    repro = root / "reproduce"
+    reproduce(config, repro)
+    write_report_html(repro)
+    return {"sweep": sweep, "reproduce": repro}
+
+
+class _Tags(HTMLParser):
+    """Every start tag with its attributes."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        self.tags.append((tag, dict(attrs)))
+
+
+def _tags(page: str) -> list[tuple[str, dict[str, str | None]]]:
+    parser = _Tags()
+    parser.feed(page)
+    return parser.tags
+
+
+@pytest.mark.parametrize("kind", ["sweep", "reproduce"])
+def test_report_html_embeds_every_figure_and_reaches_for_nothing_outside(
+    folders: dict[str, Path], kind: str
+) -> None:
+    folder = folders[kind]
+    page = (folder / HTML_FILE).read_text(encoding="utf-8")
+    tags = _tags(page)
+    sources = [a.get("src") or "" for t, a in tags if t == "img"]
+    pngs = sorted((folder / "figures").glob("*.png"))
+    assert len(sources) == len(pngs) >= 2
+    assert all(s.startswith("data:image/png;base64,") for s in sources)
+    assert not [t for t, _ in tags if t in ("script", "link", "iframe", "object")]
+    assert not re.search(r"(src|href)\s*=\s*\"(https?:)?//", page)
+    assert "@import" not in page and "url(" not in page
+    assert page.count('<table class="summary">') == 2  # one table per navigator's figure
+    assert page.count("<figcaption>") == len(pngs)
+
+
+def test_report_html_reproduction_mirrors_the_markdown_report(folders: dict[str, Path]) -> None:
+    folder = folders["reproduce"]
+    page = (folder / HTML_FILE).read_text(encoding="utf-8")
+    verdicts = re.findall(r'<tr class="claim" data-verdict="([^"]+)">', page)
+    assert verdicts == [c.verdict for c in evaluate_claims(read_summary(folder))]
+    assert page.count("Rule: ") == 5
+    for anchor in ("fig2", "fig4a", "fig4b", "claims", "settings"):
+        assert f'id="{anchor}"' in page
+    assert '<em class="assumed">assumed</em>' in page
+    assert "<strong>changed</strong> (paper: 1000)" in page  # 3 episodes, not the paper's
+    md = (folder / "report.md").read_text(encoding="utf-8")
+    for claim in re.findall(r"### Claim \d: (.*) — \*\*", md):
+        assert html.escape(claim) in page
+
+
+def _chromium() -> str:
+    """The chromium executable; skip here, fail in CI, when there is none."""
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        reason = "chromium is not installed (apt-get install chromium): report.html unchecked"
+        if os.environ.get("CI", "").lower() not in ("", "0", "false", "no"):
+            pytest.fail(f"CI: {reason}")
+        pytest.skip(reason)
+    return exe
+
+
+def _headless(exe: str, profile: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """Run headless chromium offline-minded, with its own throw-away profile."""
+    command = [
+        exe,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-extensions",
+        f"--user-data-dir={profile}",
+        *args,
+    ]
+    return subprocess.run(
+        command, capture_output=True, text=True, timeout=CHROMIUM_TIMEOUT_S, check=False
+    )
+
+
+@pytest.mark.parametrize("kind", ["sweep", "reproduce"])
+def test_report_html_renders_in_headless_chromium(
+    folders: dict[str, Path], kind: str, tmp_path: Path
+) -> None:
+    exe = _chromium()
+    page = (folders[kind] / HTML_FILE).read_text(encoding="utf-8")
+    checked = tmp_path / "checked.html"
+    checked.write_text(page.replace("</body>", CHECK_SCRIPT + "</body>"), encoding="utf-8")
+    dump = _headless(
+        exe, tmp_path / "profile-dom", "--virtual-time-budget=5000", "--dump-dom",
+        checked.as_uri(),
+    )  # fmt: skip
+    found = re.search(r'<pre id="rfseek-check">(.*?)</pre>', dump.stdout, re.S)
+    assert found, f"no check results in the DOM (rc {dump.returncode}): {dump.stderr[-2000:]}"
+    result = json.loads(html.unescape(found.group(1)))
+    n_figures = len(list((folders[kind] / "figures").glob("*.png")))
+    assert result["images"] == n_figures and result["loaded"] == n_figures, result
+    assert all(w > 0 for w in result["widths"]), result
+    if kind == "reproduce":
+        expected = [c.verdict for c in evaluate_claims(read_summary(folders[kind]))]
+        assert result["claims"] == 5 and result["verdicts"] == expected, result
+
+    shot = tmp_path / f"report_html_{kind}.png"
+    run = _headless(
+        exe, tmp_path / "profile-shot", f"--screenshot={shot}", f"--window-size={SCREENSHOT_SIZE}",
+        "--hide-scrollbars", (folders[kind] / HTML_FILE).as_uri(),
+    )  # fmt: skip
+    assert shot.is_file(), f"no screenshot (rc {run.returncode}): {run.stderr[-2000:]}"
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and shot.stat().st_size > 20_000
+    print(f"screenshot: {shot}")
+    artifacts = os.environ.get("RFSEEK_ARTIFACTS")
+    if artifacts:
+        Path(artifacts).mkdir(parents=True, exist_ok=True)
+        shutil.copy2(shot, Path(artifacts) / shot.name)
