@@ -80,7 +80,7 @@ def test_epsilon_greedy_explores_at_rate_epsilon() -> None:
 
 
 def test_alpha_schedule_rises_with_signal() -> None:
-    a = TabularAgent(learning_rate="varying").alpha_by_state
+    a = TabularAgent(learning_rate="varying", alpha_worst=0.1, alpha_best=1.0).alpha_by_state
     assert a[0] == pytest.approx(1.0) and a[-1] == pytest.approx(0.1)
     assert np.all(np.diff(a) < 0)
     assert np.all(TabularAgent(learning_rate="fixed", alpha=0.7).alpha_by_state == 0.7)

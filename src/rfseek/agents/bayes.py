@@ -75,6 +75,7 @@ __all__ = [
 DB_PER_NEPER = 10.0 / math.log(10.0)  # 10·log10(e) [dB]
 N_HEADINGS = 8
 MIN_STEP_M = 1e-6  # a stop-rule move shorter than this counts as not moving [m]
+MOVE_CACHE_SIZE = 20_000  # points whose moves a navigator remembers
 
 
 @functools.cache
@@ -306,6 +307,10 @@ class BayesNavigator(Navigator):
         self.s1 = np.zeros(k)
         self.s2 = np.zeros(k)
         self.visits: dict[int, int] = {}
+        self._move_cache: dict[
+            tuple[float, float],
+            tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]],
+        ] = {}
         self.epochs = 0
         ch = spec.channel
         self.decorrelation_m = params.decorrelation_wavelengths * ch.fading.wavelength_m
@@ -384,11 +389,18 @@ class BayesNavigator(Navigator):
     def _moves(
         self, x_m: float, y_m: float
     ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        spec = self.spec
-        return heading_moves(
-            self.walls, spec.plan.cell_m, x_m, y_m, spec.step_m,
-            stop_rule=spec.obstacle_rule == "stop", stop_margin_m=spec.stop_margin_m,
-        )  # fmt: skip
+        """``heading_moves`` from (x_m, y_m), remembered per point (the UAV revisits points)."""
+        key = (x_m, y_m)
+        moves = self._move_cache.get(key)
+        if moves is None:
+            spec = self.spec
+            moves = heading_moves(
+                self.walls, spec.plan.cell_m, x_m, y_m, spec.step_m,
+                stop_rule=spec.obstacle_rule == "stop", stop_margin_m=spec.stop_margin_m,
+            )  # fmt: skip
+            if len(self._move_cache) < MOVE_CACHE_SIZE:
+                self._move_cache[key] = moves
+        return moves
 
     def choose(self, rng: np.random.Generator) -> int:
         """The feasible heading that brings the UAV closest to the MAP source through free space.

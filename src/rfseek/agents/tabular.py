@@ -42,7 +42,9 @@ class TabularAgent:
         learning_rate: ``fixed`` (α = ``alpha``) or ``varying`` (α rises with the signal).
         alpha: the fixed learning rate [-] (0.5 in the paper's text, 1 in its Fig. 4b).
         alpha_worst, alpha_best: the varying schedule, linear in s' from ``alpha_worst`` at
-            s' = 10 to ``alpha_best`` at s' = 1 (*assumed*: the paper's is not given).
+            s' = 10 to ``alpha_best`` at s' = 1 (*assumed*: the paper's is not given;
+            0.1 → 0.2 was chosen by the calibration study in the README, which beat the
+            first guess 0.1 → 1.0 in 5 of its 6 cells and lost none).
         state_edges_dbm: the nine bin edges of Table 1, descending [dBm].
     """
 
@@ -53,7 +55,7 @@ class TabularAgent:
     learning_rate: str = "varying"
     alpha: float = 0.5
     alpha_worst: float = 0.1
-    alpha_best: float = 1.0
+    alpha_best: float = 0.2
     state_edges_dbm: tuple[float, ...] = TABLE1_EDGES_DBM
 
     def __post_init__(self) -> None:

@@ -1,9 +1,10 @@
 """The calibration study: ε, γ and the α schedule of the Fig. 4a learner, and how to pick one.
 
-MODEL.md §4 marks ε = 0.1, γ = 0.9 and the varying-α schedule (0.1 at s' = 10 rising to 1.0
-at s' = 1) as *assumed*. The ``calibration`` preset varies them one at a time around those
-defaults (the ``default`` navigator), on the paper's map, channel and speeds, at the windows
-where the paper's obstacle rule leaves the source reachable at every speed (v·T_S < 6 m).
+MODEL.md §4 marks ε = 0.1, γ = 0.9 and the varying-α schedule as *assumed* (its first guess:
+0.1 at s' = 10 rising to 1.0 at s' = 1; the study below moved the default to 0.1 → 0.2). The
+``calibration`` preset varies them one at a time around the current defaults (the ``default``
+navigator), on the paper's map, channel and speeds, at the windows where the paper's obstacle
+rule leaves the source reachable at every speed (v·T_S < 6 m).
 
 ``pick_best`` reads a stored summary and ranks the settings: in every cell (speed × window)
 the navigators are ranked by censored median time (ties: higher success rate), and the best
