@@ -22,7 +22,9 @@ Likelihood of one window average P̄ [dBm] under a hypothesised source c (MODEL.
   a Gamma(n, 1/n) variable). No fading (``generator = none``): b = σ = 0.
 - σ_model: a floor for what the model leaves out (finite sum of sinusoids, fades revisited
   when the UAV flies over the same spot, samples within ℓ_c treated as independent). Rician
-  fading (K > 0) is treated as Rayleigh, whose spread is the larger: conservative.
+  fading (K > 0) is modelled as Rayleigh: its spread is over-estimated (conservative), its
+  mean under-estimated by up to 2.5 dB (hypotheses biased up to ~15 % too close; ``bayes-ptx``
+  absorbs the offset into P_tx).
 
 ``bayes-ptx`` does not know P_tx either: it is uniform on ``p_tx_range_dbm`` and, being an
 additive offset in dB, is marginalised analytically per hypothesis from the sufficient
@@ -315,6 +317,13 @@ class BayesNavigator(Navigator):
         ch = spec.channel
         self.decorrelation_m = params.decorrelation_wavelengths * ch.fading.wavelength_m
         self.p_tx_dbm = float(ch.p_tx_dbm)
+        self._lines = ch.pathloss.lines
+        self._hx = self.grid.xy_m[:, :1]  # (K, 1) [m]
+        self._hy = self.grid.xy_m[:, 1:]
+        # Distance along the leg of up to path_points of the window's n samples [m].
+        n = spec.n_samples
+        sample = np.linspace(1.0, n, min(n, int(params.path_points))).round()
+        self._along_m = sample * (spec.step_m / n)
 
     # -- the filter ---------------------------------------------------------------------
 
@@ -332,7 +341,8 @@ class BayesNavigator(Navigator):
             p = self.p_tx_dbm
             log_l = -0.5 * (self.s2 - 2.0 * p * self.s1 + p * p * self.s0)
         log_p = log_l + self.grid.log_prior
-        return np.asarray(log_p - special.logsumexp(log_p))
+        top = float(log_p.max())
+        return np.asarray(log_p - (top + math.log(float(np.exp(log_p - top).sum()))))
 
     def posterior(self) -> npt.NDArray[np.float64]:
         """(K,) posterior probability of each hypothesis (``grid.xy_m``)."""
@@ -340,19 +350,28 @@ class BayesNavigator(Navigator):
 
     def _mean_pathloss_db(self, x0: float, y0: float, r: EpochResult) -> npt.NDArray[np.float64]:
         """(K,) the window's path loss averaged over its sample points, per hypothesis [dB]."""
-        spec = self.spec
-        n = spec.n_samples
-        m = min(n, int(self.params.path_points))
-        i = np.linspace(1.0, n, m).round()  # sample numbers 1..n
-        along = np.minimum(i * (spec.step_m / n), r.flown_m)  # (m,) [m]
+        # The sample points: those before the stop point, then the stop point (where the UAV
+        # hovers) counted once per sample taken there.
+        m = self._along_m.shape[0]
+        k = int(np.searchsorted(self._along_m, r.flown_m, side="left"))
+        if k < m:
+            along = np.append(self._along_m[:k], r.flown_m)  # (k + 1,) [m]
+            weight = np.append(np.ones(k), m - k) / m
+        else:
+            along, weight = self._along_m, np.full(m, 1.0 / m)
         ux, uy = _heading_vectors()
         px = x0 + along * ux[r.heading_flown]
         py = y0 + along * uy[r.heading_flown]
-        d = np.hypot(self.grid.xy_m[:, :1] - px, self.grid.xy_m[:, 1:] - py)  # (K, m)
-        loss = spec.channel.pathloss.loss_db(d)
-        if spec.channel.average == "linear":
-            return np.asarray(-10.0 * np.log10(np.mean(10.0 ** (-loss / 10.0), axis=1)))
-        return np.asarray(loss.mean(axis=1))
+        d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
+        # PathLoss.lines: PL = a + b·log10(d²), or the larger of two such lines.
+        a1, b1, a2, b2, d2_min, use_max = self._lines
+        log_d2 = np.log10(np.maximum(d2, d2_min))
+        loss = a1 + b1 * log_d2
+        if use_max:
+            loss = np.maximum(loss, a2 + b2 * log_d2)
+        if self.spec.channel.average == "linear":
+            return np.asarray(-10.0 * np.log10((10.0 ** (-loss / 10.0)) @ weight))
+        return np.asarray(loss @ weight)
 
     def _update(self, x0: float, y0: float, r: EpochResult) -> None:
         spec = self.spec

@@ -429,7 +429,7 @@ class TexploreNavigator(Navigator):
         np.add.at(
             out,
             (np.broadcast_to(s_idx, shape), np.broadcast_to(a_idx, shape), target),
-            hist[leaf][:, :, :],
+            hist[leaf],  # (S, A, span)
         )
         empty = counts[leaf, 0] == 0  # (S, A): no experience in the leaf: stay
         out[empty] = 0.0
