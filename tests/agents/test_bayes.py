@@ -107,7 +107,7 @@ def test_geodesic_field_bounds_the_any_angle_path() -> None:
     nx = TOY.shape[1]
     sx, sy = TOY.source_m
     target = int(sy / TOY.cell_m) * nx + int(sx / TOY.cell_m)
-    dist = geodesic_field(TOY, 1.0, target)
+    dist = geodesic_field(TOY, target)
     start = int(TOY.start_m[1] / TOY.cell_m) * nx + int(TOY.start_m[0] / TOY.cell_m)
     any_angle = shortest_flight(TOY, goal_radius_m=0.0).length_m
     # 8-connected grid paths are at most 1/cos(22.5°) ≈ 1.082 longer than any-angle ones.

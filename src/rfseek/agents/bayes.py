@@ -51,10 +51,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse, special
-from scipy.sparse import csgraph
 
 from rfseek.errors import ConfigError, check_nonnegative, check_positive
-from rfseek.world.geometry import free_distance, segment_blocked
+from rfseek.world.distance import (
+    field_at,
+    free_cell_graph,
+    geodesic_field,
+    heading_moves,
+)
+from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS
 
 from .base import EpochResult, Navigator
 
@@ -75,52 +80,7 @@ __all__ = [
 ]
 
 DB_PER_NEPER = 10.0 / math.log(10.0)  # 10·log10(e) [dB]
-N_HEADINGS = 8
-MIN_STEP_M = 1e-6  # a stop-rule move shorter than this counts as not moving [m]
 MOVE_CACHE_SIZE = 20_000  # points whose moves a navigator remembers
-
-
-@functools.cache
-def _heading_vectors() -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """The kernel's eight heading unit vectors (imported late: the engine imports agents)."""
-    from rfseek.engine.kernel import HEADING_UX, HEADING_UY
-
-    return HEADING_UX, HEADING_UY
-
-
-def heading_moves(
-    walls: npt.NDArray[np.bool_],
-    cell_m: float,
-    x_m: float,
-    y_m: float,
-    step_m: float,
-    *,
-    stop_rule: bool,
-    stop_margin_m: float,
-) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Where each heading would take the UAV if flown as chosen.
-
-    Returns (feasible (8,), end x (8,) [m], end y (8,) [m]). Under the paper's ``redraw``
-    rule a heading is feasible iff its whole leg of ``step_m`` is free (else the kernel would
-    re-draw it); under ``stop`` iff the UAV would move at least ``MIN_STEP_M`` before the wall.
-    """
-    ux, uy = _heading_vectors()
-    feasible = np.zeros(N_HEADINGS, dtype=np.bool_)
-    ex = np.empty(N_HEADINGS)
-    ey = np.empty(N_HEADINGS)
-    for a in range(N_HEADINGS):
-        if stop_rule:
-            reach = free_distance(walls, cell_m, x_m, y_m, ux[a], uy[a], step_m + stop_margin_m)
-            flown = max(0.0, min(step_m, reach - stop_margin_m))
-            feasible[a] = flown >= MIN_STEP_M
-        else:
-            flown = step_m
-            feasible[a] = not segment_blocked(
-                walls, cell_m, x_m, y_m, x_m + step_m * ux[a], y_m + step_m * uy[a]
-            )
-        ex[a] = x_m + flown * ux[a]
-        ey[a] = y_m + flown * uy[a]
-    return feasible, ex, ey
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,33 +100,6 @@ class HypothesisGrid:
     log_prior: npt.NDArray[np.float64]
     block_of_cell: npt.NDArray[np.int64]
     graph: sparse.csr_array
-
-
-def _free_graph(walls: npt.NDArray[np.bool_], cell_m: float) -> sparse.csr_array:
-    """8-connected graph of free cells; a diagonal edge needs both side cells free [m]."""
-    ny, nx = walls.shape
-    free = ~walls
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    rows: list[npt.NDArray[np.int64]] = []
-    cols: list[npt.NDArray[np.int64]] = []
-    weights: list[npt.NDArray[np.float64]] = []
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        ys = slice(0, ny - dy)
-        xs = slice(max(0, -dx), nx - max(0, dx))
-        ys2 = slice(dy, ny)
-        xs2 = slice(max(0, dx), nx + min(0, dx))
-        ok = free[ys, xs] & free[ys2, xs2]
-        if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
-            ok &= free[ys, xs2] & free[ys2, xs]
-        a = idx[ys, xs][ok]
-        b = idx[ys2, xs2][ok]
-        w = np.full(a.shape[0], cell_m * math.hypot(dx, dy))
-        rows += [a, b]
-        cols += [b, a]
-        weights += [w, w]
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    return sparse.csr_array((np.concatenate(weights), (r, c)), shape=(ny * nx, ny * nx))
 
 
 @functools.lru_cache(maxsize=16)
@@ -193,44 +126,7 @@ def hypothesis_grid(plan: FloorPlan, grid_m: float) -> HypothesisGrid:
         arr.setflags(write=False)
     log_prior = np.log(counts / counts.sum())
     log_prior.setflags(write=False)
-    return HypothesisGrid(xy, cell_index, log_prior, block_of_cell, _free_graph(walls, cell))
-
-
-@functools.lru_cache(maxsize=4096)
-def geodesic_field(plan: FloorPlan, grid_m: float, target_cell: int) -> npt.NDArray[np.float64]:
-    """(ny·nx,) shortest distance [m] through free cells to cell ``target_cell`` (cached)."""
-    grid = hypothesis_grid(plan, grid_m)
-    dist = np.asarray(csgraph.dijkstra(grid.graph, directed=False, indices=target_cell))
-    dist.setflags(write=False)
-    return dist
-
-
-_NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
-
-
-def field_at(
-    field: npt.NDArray[np.float64],
-    shape: tuple[int, int],
-    cell_m: float,
-    x_m: npt.NDArray[np.float64],
-    y_m: npt.NDArray[np.float64],
-) -> npt.NDArray[np.float64]:
-    """A cell-centre distance field [m] read at points (x_m, y_m) [m], continuous in the point.
-
-    min over the point's cell and its eight neighbours j of field[j] + |p − centre_j|: the
-    point's distance through the nearest cell centres, so that moves shorter than a cell
-    still change it.
-    """
-    ny, nx = shape
-    ix = np.floor(np.asarray(x_m) / cell_m).astype(np.int64)
-    iy = np.floor(np.asarray(y_m) / cell_m).astype(np.int64)
-    jy = iy[:, None] + _NEIGHBOURS[None, :, 0]  # (k, 9)
-    jx = ix[:, None] + _NEIGHBOURS[None, :, 1]
-    inside = (jy >= 0) & (jy < ny) & (jx >= 0) & (jx < nx)
-    flat = np.where(inside, jy * nx + jx, 0)
-    base = np.where(inside, field[flat], np.inf)
-    gap = np.hypot((jx + 0.5) * cell_m - x_m[:, None], (jy + 0.5) * cell_m - y_m[:, None])
-    return np.asarray((base + gap).min(axis=1))
+    return HypothesisGrid(xy, cell_index, log_prior, block_of_cell, free_cell_graph(plan))
 
 
 def fade_stats_db(channel: Channel, n_eff: float) -> tuple[float, float]:
@@ -359,7 +255,7 @@ class BayesNavigator(Navigator):
             weight = np.append(np.ones(k), m - k) / m
         else:
             along, weight = self._along_m, np.full(m, 1.0 / m)
-        ux, uy = _heading_vectors()
+        ux, uy = HEADING_UX, HEADING_UY
         px = x0 + along * ux[r.heading_flown]
         py = y0 + along * uy[r.heading_flown]
         d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
@@ -433,7 +329,7 @@ class BayesNavigator(Navigator):
         plan = spec.plan
         shape = self.walls.shape
         goal = self.grid.cell_index[self.target()]
-        field = geodesic_field(plan, self.params.grid_m, int(goal))
+        field = geodesic_field(plan, int(goal))
         feasible, ex, ey = self._moves(self.x_m, self.y_m)
         if not feasible.any():
             return int(rng.integers(0, N_HEADINGS))

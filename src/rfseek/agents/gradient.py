@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from rfseek.errors import ConfigError, check_nonnegative
+from rfseek.world.distance import heading_moves
+from rfseek.world.geometry import N_HEADINGS
 
 from .base import EpochResult, Navigator
-from .bayes import N_HEADINGS, heading_moves
 
 if TYPE_CHECKING:
     from rfseek.engine.spec import EpisodeSpec

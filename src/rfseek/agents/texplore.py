@@ -75,10 +75,10 @@ class TexploreAgent:
     sample_prob: float = 0.55
     gamma: float = 0.99
     reward_bound_db: float | None = None
-    n_rollouts: int = 200
+    n_rollouts: int = 100
     max_depth: int = 10
     uct_lambda: float = 0.05
-    refit_every: int = 5
+    refit_every: int = 10
     memory: int = 300
     split_fraction: float = 0.6
     min_leaf: int = 2

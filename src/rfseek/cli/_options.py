@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from rfseek.agents import make_agent
+from rfseek.agents import agent_names, make_agent
 from rfseek.engine import EpisodeSpec
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel, Fading, PathLoss
@@ -27,9 +27,7 @@ StartOpt = Annotated[
 SourceOpt = Annotated[
     str | None, typer.Option("--source", help="Image maps: source 'x,y' [m] from the lower-left.")
 ]
-AgentOpt = Annotated[
-    str, typer.Option("--agent", help="q-varying, q-fixed, single-state or random-walk.")
-]
+AgentOpt = Annotated[str, typer.Option("--agent", help=f"Navigator: {', '.join(agent_names())}.")]
 SpeedOpt = Annotated[float, typer.Option("--speed-mps", help="UAV speed v [m/s].")]
 WindowOpt = Annotated[float, typer.Option("--window-s", help="Averaging window T_S [s].")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Root seed of the episodes.")]

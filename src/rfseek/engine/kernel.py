@@ -23,13 +23,14 @@ import numpy.typing as npt
 
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
 from rfseek.radio.sensing import sense_window
-from rfseek.world.geometry import free_distance, segment_blocked
+from rfseek.world.geometry import (
+    HEADING_UX,
+    HEADING_UY,
+    N_HEADINGS,
+    free_distance,
+    segment_blocked,
+)
 
-N_HEADINGS = 8
-_DIAG = math.sqrt(0.5)
-# Unit vectors of the eight headings a·45° counter-clockwise from east (exact on the axes).
-HEADING_UX = np.array([1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG, 0.0, _DIAG])
-HEADING_UY = np.array([0.0, _DIAG, 1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG])
 ALL_TRIED = (1 << N_HEADINGS) - 1
 TIME_EPS_S = 1e-9
 

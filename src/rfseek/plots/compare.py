@@ -14,15 +14,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from rfseek.plots.style import FONT_SIZE_PT, new_figure, style_axes
 
 if TYPE_CHECKING:
     from rfseek.cli.compare import CompareCell
 
-__all__ = ["NAVIGATOR_COLORS", "TARGET_RATIO", "compare_figure"]
+__all__ = ["NAVIGATOR_COLORS", "RATIO_TICKS", "TARGET_RATIO", "compare_figure"]
 
 TARGET_RATIO = 1.2  # the comparison's target: within 1.2× of the oracle
+RATIO_TICKS = (1.0, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
 NAVIGATOR_COLORS = (
     "#1f5fa8", "#d35400", "#1e8449", "#7f8c8d", "#8e44ad", "#c0392b", "#b7950b", "#117a65",
     "#2e4053", "#e75480",
@@ -71,6 +73,9 @@ def compare_figure(cells: Sequence[CompareCell], *, title: str | None = None) ->
                     fontsize=FONT_SIZE_PT - 1, color="#333333")  # fmt: skip
         ax.set_yscale("log")
         ax.set_ylim(0.8, top * 1.3)
+        ax.set_yticks([t for t in RATIO_TICKS if t <= top * 1.3])
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}×"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_title(map_name)
         ax.grid(True, which="both", color="#e3e3e3", lw=0.5)
         ax.set_axisbelow(True)

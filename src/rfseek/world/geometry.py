@@ -26,9 +26,23 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["TOUCH_EPS_CELLS", "free_distance", "point_free", "segment_blocked"]
+__all__ = [
+    "HEADING_UX",
+    "HEADING_UY",
+    "N_HEADINGS",
+    "TOUCH_EPS_CELLS",
+    "free_distance",
+    "point_free",
+    "segment_blocked",
+]
 
 TOUCH_EPS_CELLS = 1e-9  # [cells] wall squares are grown by this much (see module doc)
+
+N_HEADINGS = 8
+_DIAG = math.sqrt(0.5)
+# Unit vectors of the eight headings a·45° counter-clockwise from east (exact on the axes).
+HEADING_UX = np.array([1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG, 0.0, _DIAG])
+HEADING_UY = np.array([0.0, _DIAG, 1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG])
 
 
 @numba.njit(cache=True, nogil=True)

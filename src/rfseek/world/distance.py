@@ -1,0 +1,130 @@
+"""Shortest distances through a floor plan's free cells, and where each heading leads.
+
+Planners (the Bayesian localizer, the gradient climber) need what the oracle does not give:
+the distance from every free cell to a goal through free space, and which of the eight
+headings the obstacle rule would let the UAV fly as chosen. The free-cell graph is
+8-connected with no corner cutting (a diagonal step needs both side cells free), so its
+distances are an upper bound on the any-angle flight (at most ≈ 8 % longer).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.sparse import csgraph
+
+from .floorplan import FloorPlan
+from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment_blocked
+
+__all__ = ["MIN_STEP_M", "field_at", "free_cell_graph", "geodesic_field", "heading_moves"]
+
+MIN_STEP_M = 1e-6  # [m] a stop-rule move shorter than this counts as not moving
+
+
+@functools.lru_cache(maxsize=16)
+def free_cell_graph(plan: FloorPlan) -> sparse.csr_array:
+    """(ny·nx, ny·nx) 8-connected graph of free cells, edge weights [m] (cached per plan)."""
+    return _free_graph(np.asarray(plan.walls), plan.cell_m)
+
+
+def _free_graph(walls: npt.NDArray[np.bool_], cell_m: float) -> sparse.csr_array:
+    """8-connected graph of free cells; a diagonal edge needs both side cells free [m]."""
+    ny, nx = walls.shape
+    free = ~walls
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows: list[npt.NDArray[np.int64]] = []
+    cols: list[npt.NDArray[np.int64]] = []
+    weights: list[npt.NDArray[np.float64]] = []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        ys = slice(0, ny - dy)
+        xs = slice(max(0, -dx), nx - max(0, dx))
+        ys2 = slice(dy, ny)
+        xs2 = slice(max(0, dx), nx + min(0, dx))
+        ok = free[ys, xs] & free[ys2, xs2]
+        if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
+            ok &= free[ys, xs2] & free[ys2, xs]
+        a = idx[ys, xs][ok]
+        b = idx[ys2, xs2][ok]
+        w = np.full(a.shape[0], cell_m * math.hypot(dx, dy))
+        rows += [a, b]
+        cols += [b, a]
+        weights += [w, w]
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    return sparse.csr_array((np.concatenate(weights), (r, c)), shape=(ny * nx, ny * nx))
+
+
+@functools.lru_cache(maxsize=4096)
+def geodesic_field(plan: FloorPlan, target_cell: int) -> npt.NDArray[np.float64]:
+    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell`` (cached)."""
+    graph = free_cell_graph(plan)
+    dist = np.asarray(csgraph.dijkstra(graph, directed=False, indices=target_cell))
+    dist.setflags(write=False)
+    return dist
+
+
+_NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
+
+
+def field_at(
+    field: npt.NDArray[np.float64],
+    shape: tuple[int, int],
+    cell_m: float,
+    x_m: npt.NDArray[np.float64],
+    y_m: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """A cell-centre distance field [m] read at points (x_m, y_m) [m], continuous in the point.
+
+    min over the point's cell and its eight neighbours j of field[j] + |p − centre_j|: the
+    point's distance through the nearest cell centres, so that moves shorter than a cell
+    still change it.
+    """
+    ny, nx = shape
+    ix = np.floor(np.asarray(x_m) / cell_m).astype(np.int64)
+    iy = np.floor(np.asarray(y_m) / cell_m).astype(np.int64)
+    jy = iy[:, None] + _NEIGHBOURS[None, :, 0]  # (k, 9)
+    jx = ix[:, None] + _NEIGHBOURS[None, :, 1]
+    inside = (jy >= 0) & (jy < ny) & (jx >= 0) & (jx < nx)
+    flat = np.where(inside, jy * nx + jx, 0)
+    base = np.where(inside, field[flat], np.inf)
+    gap = np.hypot((jx + 0.5) * cell_m - x_m[:, None], (jy + 0.5) * cell_m - y_m[:, None])
+    return np.asarray((base + gap).min(axis=1))
+
+
+def heading_moves(
+    walls: npt.NDArray[np.bool_],
+    cell_m: float,
+    x_m: float,
+    y_m: float,
+    step_m: float,
+    *,
+    stop_rule: bool,
+    stop_margin_m: float,
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Where each heading would take the UAV if flown as chosen.
+
+    Returns (feasible (8,), end x (8,) [m], end y (8,) [m]). Under the paper's ``redraw``
+    rule a heading is feasible iff its whole leg of ``step_m`` is free (else the kernel would
+    re-draw it); under ``stop`` iff the UAV would move at least ``MIN_STEP_M`` before the wall.
+    """
+    ux, uy = HEADING_UX, HEADING_UY
+    feasible = np.zeros(N_HEADINGS, dtype=np.bool_)
+    ex = np.empty(N_HEADINGS)
+    ey = np.empty(N_HEADINGS)
+    for a in range(N_HEADINGS):
+        if stop_rule:
+            reach = free_distance(walls, cell_m, x_m, y_m, ux[a], uy[a], step_m + stop_margin_m)
+            flown = max(0.0, min(step_m, reach - stop_margin_m))
+            feasible[a] = flown >= MIN_STEP_M
+        else:
+            flown = step_m
+            feasible[a] = not segment_blocked(
+                walls, cell_m, x_m, y_m, x_m + step_m * ux[a], y_m + step_m * uy[a]
+            )
+        ex[a] = x_m + flown * ux[a]
+        ey[a] = y_m + flown * uy[a]
+    return feasible, ex, ey
