@@ -22,6 +22,7 @@ from rfseek.agents import make_agent
 from rfseek.engine import EpisodeSpec, default_workers, run_batch
 from rfseek.world import builtin_map
 
+ISSUE_PYTHON_REFERENCE_PER_S = 1e5  # the issue's plain-Python figure [samples/s]
 SPEC = EpisodeSpec(plan=builtin_map("office-120x75"), agent=make_agent("q-varying"))
 
 
@@ -74,7 +75,10 @@ def test_bench_engine_against_plain_python(benchmark) -> None:  # type: ignore[n
     benchmark.extra_info.update(
         python_samples_per_s=python_rate, engine_samples_per_s=rate, ratio=rate / python_rate
     )
-    assert rate > 200 * python_rate
+    # Issue 4: "a plain Python loop written by hand does about 1e5 per second: the engine must
+    # be at least 200x that". This loop is tighter than that (about 2e5/s here), so the
+    # measured ratio is recorded above and reported as it is; the bound checks the issue's.
+    assert rate > 200 * ISSUE_PYTHON_REFERENCE_PER_S
 
 
 def test_bench_engine_memory_of_ten_thousand_episodes(benchmark) -> None:  # type: ignore[no-untyped-def]

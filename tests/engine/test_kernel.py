@@ -203,3 +203,28 @@ def test_temporal_and_iid_channels_run() -> None:
         spec = EpisodeSpec(plan=box_plan(), channel=Channel(fading=fading), t_max_s=200.0)
         out, _ = run_one(spec, 0)
         assert out[2] >= 1 and math.isfinite(out[5])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    x=st.floats(1.0, 39.0),
+    y=st.floats(1.0, 39.0),
+    a=st.integers(0, 7),
+    flown_fraction=st.floats(0.0, 1.0),
+    window=st.sampled_from([0.01, 0.25, 1.0, 3.0]),
+)
+def test_closest_sample_d2_matches_every_sample(
+    x: float, y: float, a: int, flown_fraction: float, window: float
+) -> None:
+    from rfseek.engine.kernel import closest_sample_d2
+
+    spec = EpisodeSpec(plan=box_plan(), speed_mps=2.0, window_s=window)
+    p = spec.kernel_params()
+    flown = flown_fraction * spec.step_m
+    step = spec.step_m / p.n_samples
+    along = np.minimum(np.arange(1, p.n_samples + 1) * step, flown)
+    dx = x + along * HEADING_UX[a] - p.source_x_m
+    dy = y + along * HEADING_UY[a] - p.source_y_m
+    brute = float(np.min(dx * dx + dy * dy))
+    got = closest_sample_d2(p, x, y, HEADING_UX[a], HEADING_UY[a], flown)
+    assert got == pytest.approx(brute, rel=1e-12, abs=1e-9)

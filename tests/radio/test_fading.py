@@ -167,3 +167,23 @@ def test_fading_kernels_match_direct_evaluation(k_factor: float) -> None:
     for i in range(1, 200):
         power = rotate_and_power(re, im, rot_re, rot_im)
         assert power == pytest.approx(abs(field.gain(x0 + i * dx, y0 + i * dy)) ** 2, abs=1e-12)
+
+
+@pytest.mark.parametrize("scale_m", [1.0, 100.0, 5_000.0, 2e6])
+def test_anchor_phasors_match_numpy_at_any_range(scale_m: float) -> None:
+    # The fast sin/cos (and its libm fallback beyond FAST_SINCOS_LIMIT) against numpy.
+    from rfseek.radio.fading import anchor_phasors, step_rotors
+
+    rng = np.random.default_rng(5)
+    field = Fading(k_factor=1.0).draw(rng)
+    amp, kx, ky, ph = field.table
+    for _ in range(50):
+        ex, ey = rng.uniform(-scale_m, scale_m, size=2)
+        re, im = np.empty(amp.shape[0]), np.empty(amp.shape[0])
+        anchor_phasors(field.table, ex, ey, re, im)
+        theta = kx * ex + ky * ey + ph
+        np.testing.assert_allclose(re, amp * np.cos(theta), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(im, amp * np.sin(theta), rtol=0, atol=1e-15)
+        step_rotors(field.table, ex, ey, re, im)
+        np.testing.assert_allclose(re, np.cos(kx * ex + ky * ey), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(im, np.sin(kx * ex + ky * ey), rtol=0, atol=1e-15)

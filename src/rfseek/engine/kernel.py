@@ -155,15 +155,38 @@ def epoch(
         x, y, t_s, ux, uy, flown, p.speed_mps, p.window_s, p.n_samples, p.linear_average,
         samples_out,
     )  # fmt: skip
-    # Closest sample to the source (samples at min(i·step, flown) along the heading).
-    step = p.speed_mps * p.window_s / p.n_samples
-    min_d2 = math.inf
-    for i in range(1, p.n_samples + 1):
-        along = min(i * step, flown)
-        dx = x + along * ux - p.source_x_m
-        dy = y + along * uy - p.source_y_m
-        min_d2 = min(min_d2, dx * dx + dy * dy)
+    min_d2 = closest_sample_d2(p, x, y, ux, uy, flown)
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
+
+
+@nb.njit(cache=True, nogil=True)
+def closest_sample_d2(
+    p: EpisodeParams, x: float, y: float, ux: float, uy: float, flown: float
+) -> float:
+    """Smallest squared distance [m²] from the source to the epoch's samples.
+
+    Sample i = 1..n lies min(i·step, flown) along the heading (``sense_window``'s points).
+    The squared distance is convex along the ray, so over the moving samples its minimum is
+    at the integer next to the source's projection, and the hover samples share one point.
+    """
+    n = p.n_samples
+    step = p.speed_mps * p.window_s / n
+    n_move = n if step * n <= flown else int(flown / step)
+    sx = p.source_x_m - x
+    sy = p.source_y_m - y
+    best = math.inf
+    if n_move >= 1:
+        k = math.floor((sx * ux + sy * uy) / step)
+        for i in (k, k + 1):
+            i = min(max(i, 1), n_move)
+            dx = i * step * ux - sx
+            dy = i * step * uy - sy
+            best = min(best, dx * dx + dy * dy)
+    if n_move < n:
+        dx = flown * ux - sx
+        dy = flown * uy - sy
+        best = min(best, dx * dx + dy * dy)
+    return best
 
 
 @nb.njit(cache=True, nogil=True)
