@@ -33,7 +33,7 @@ def _compiled() -> None:
 
 @pytest.mark.parametrize("workers", sorted({1, default_workers()}))
 def test_bench_engine_paper_preset(benchmark, workers: int) -> None:  # type: ignore[no-untyped-def]
-    episodes = 24 * workers
+    episodes = 96 * workers  # enough that the last, longest episode does not dominate
     result = benchmark.pedantic(
         run_batch, args=(SPEC, episodes, 1), kwargs={"workers": workers}, rounds=3
     )

@@ -47,3 +47,10 @@ def test_bench_command_reports_throughput() -> None:
     result = runner.invoke(app, ["bench", "--episodes", "1", "--map", "toy"])
     assert result.exit_code == 0, result.output
     assert "RSS samples/s" in result.output and "machine" in result.output
+
+
+def test_help_texts_keep_their_units() -> None:
+    # Units such as [m/s] are plain text, not rich markup to be swallowed.
+    result = runner.invoke(app, ["run", "--help"])
+    assert result.exit_code == 0
+    assert "[m/s]" in result.output and "[m]" in result.output

@@ -42,3 +42,21 @@ def test_fly_command_refuses_bad_animation_suffix(tmp_path: Path) -> None:
     result = runner.invoke(app, ["fly", "--map", "toy", "--animate", str(tmp_path / "a.avi")])
     assert isinstance(result.exception, ConfigError)
     assert not (tmp_path / "a.avi").exists()
+
+
+def test_fly_bayes_draws_its_posterior(tmp_path: Path) -> None:
+    from rfseek.agents import make_agent
+    from rfseek.engine import EpisodeSpec, run_one
+    from rfseek.world import builtin_map
+
+    spec = EpisodeSpec(plan=builtin_map("toy"), agent=make_agent("bayes"), t_max_s=120.0)
+    _, trace = run_one(spec, 2)
+    assert trace.belief is not None and trace.belief.shape[1] == 3
+    assert abs(trace.belief[:, 2].sum() - 1.0) < 1e-9
+    png = tmp_path / "bayes.png"
+    result = runner.invoke(
+        app, ["fly", "--map", "toy", "--agent", "bayes", "--seed", "2", "--t-max-s", "120",
+              "--out", str(png)],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert png.stat().st_size > 10_000

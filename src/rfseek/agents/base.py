@@ -71,6 +71,10 @@ class Navigator(ABC):
         """The navigator's Q-table for records and plots, if it has one."""
         return None
 
+    def belief(self) -> npt.NDArray[np.float64] | None:
+        """(K, 3) [x [m], y [m], probability] of where the source is, if the navigator has one."""
+        return None
+
 
 @runtime_checkable
 class PythonAgent(Protocol):

@@ -240,6 +240,10 @@ class BayesNavigator(Navigator):
         top = float(log_p.max())
         return np.asarray(log_p - (top + math.log(float(np.exp(log_p - top).sum()))))
 
+    def belief(self) -> npt.NDArray[np.float64]:
+        """(K, 3) [x [m], y [m], posterior probability] of every hypothesis."""
+        return np.column_stack([self.grid.xy_m, self.posterior()])
+
     def posterior(self) -> npt.NDArray[np.float64]:
         """(K,) posterior probability of each hypothesis (``grid.xy_m``)."""
         return np.exp(self.log_posterior())

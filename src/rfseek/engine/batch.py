@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents import TabularAgent
+from rfseek.agents.base import Navigator
 from rfseek.errors import ConfigError
 
 from .kernel import LOG_COLUMNS, EpisodeParams, run_episode
@@ -51,11 +52,13 @@ class EpisodeTrace:
         log: (epochs, len(LOG_COLUMNS)) one row per epoch, columns ``LOG_COLUMNS``.
         samples_dbm: (epochs·n,) every RSS sample.
         q: (n_states, 8) the final Q-table.
+        belief: (K, 3) [x [m], y [m], probability] of the source, for navigators with one.
     """
 
     log: npt.NDArray[np.float64]
     samples_dbm: npt.NDArray[np.float64]
     q: npt.NDArray[np.float64]
+    belief: npt.NDArray[np.float64] | None = None
 
     def column(self, name: str) -> npt.NDArray[np.float64]:
         """One log column by name."""
@@ -115,18 +118,19 @@ def _episode(
     q: npt.NDArray[np.float64],
     log: npt.NDArray[np.float64],
     samples: npt.NDArray[np.float64],
-) -> Outcome:
+) -> tuple[Outcome, Navigator | None]:
     """One episode on the compiled loop or the Python loop; ``q`` receives the Q-table."""
     table = spec.channel.fading.draw(rng).table
     if isinstance(spec.agent, TabularAgent):
-        return run_episode(params, table, rng, q, log, samples)
-    out, q_final = run_python_episode(
+        return run_episode(params, table, rng, q, log, samples), None
+    out, nav = run_python_episode(
         spec, spec.agent, params, table, rng, log if log.shape[0] else None,
         samples if samples.shape[0] else None,
     )  # fmt: skip
+    q_final = nav.q_table()
     if q_final is not None and q.size:
         q[...] = q_final
-    return out
+    return out, nav
 
 
 def run_one(
@@ -138,9 +142,14 @@ def run_one(
     q = np.zeros((spec.q_rows, 8))
     log = np.full((spec.max_epochs + 1, len(LOG_COLUMNS)), np.nan)
     samples = np.full((spec.max_epochs + 1) * spec.n_samples, np.nan)
-    out = _episode(spec, params, rng, q, log, samples)
+    out, nav = _episode(spec, params, rng, q, log, samples)
     epochs = int(out[2])
-    trace = EpisodeTrace(log=log[:epochs], samples_dbm=samples[: epochs * spec.n_samples], q=q)
+    trace = EpisodeTrace(
+        log=log[:epochs],
+        samples_dbm=samples[: epochs * spec.n_samples],
+        q=q,
+        belief=None if nav is None else nav.belief(),
+    )
     return out, trace
 
 
@@ -186,7 +195,7 @@ def run_batch(
 
     def work(k: int) -> int:
         rng = episode_rng(seed, first_episode + k, stream)
-        out = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples)
+        out, _ = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples)
         time_s[k], success[k], epochs[k], metres[k], redraws[k], final[k] = out
         if progress is not None:
             progress(1)

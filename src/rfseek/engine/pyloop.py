@@ -12,7 +12,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from rfseek.agents.base import EpochResult, PythonAgent
+from rfseek.agents.base import EpochResult, Navigator, PythonAgent
 
 from .kernel import LOG_COLUMNS, N_HEADINGS, EpisodeParams, first_step, step
 from .spec import EpisodeSpec
@@ -26,8 +26,9 @@ def run_python_episode(
     rng: np.random.Generator,
     log: npt.NDArray[np.float64] | None = None,
     samples_out: npt.NDArray[np.float64] | None = None,
-) -> tuple[tuple[float, bool, int, float, int, float], npt.NDArray[np.float64] | None]:
-    """One episode of a Python navigator; returns the kernel's outcome tuple and its Q-table."""
+) -> tuple[tuple[float, bool, int, float, int, float], Navigator]:
+    """One episode of a Python navigator; returns the kernel's outcome tuple and the navigator
+    (for its final Q-table or belief)."""
     nav = agent.navigator(spec, rng)
     n = params.n_samples
     scratch = np.empty((4, table.shape[1]))
@@ -61,4 +62,4 @@ def run_python_episode(
         )
     final = math.hypot(x - params.source_x_m, y - params.source_y_m)
     assert log is None or log.shape[1] == len(LOG_COLUMNS)
-    return (t, terminated, epochs, metres, total_redraws, final), nav.q_table()
+    return (t, terminated, epochs, metres, total_redraws, final), nav

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
@@ -113,6 +114,8 @@ def _flight_artists(
         ax_q.set_ylabel("state")
         ax_q.set_title("final Q-table" + (" (single state)" if rows == 1 else ""))
         fig.colorbar(image, ax=ax_q, label="Q [dB]")
+    elif trace.belief is not None and trace.belief.shape[0] > 0:
+        _draw_belief(fig, ax_q, spec, trace.belief)
     else:
         ax_q.axis("off")
         ax_q.text(0.5, 0.5, f"{spec.agent_label}: no Q-table", ha="center", va="center",
@@ -138,6 +141,33 @@ def _flight_artists(
         )
 
     return fig, show_upto
+
+
+def _draw_belief(fig: Figure, ax: Axes, spec: EpisodeSpec, belief: npt.NDArray[np.float64]) -> None:
+    """The navigator's final posterior over the source position, on the floor plan."""
+    from matplotlib.colors import LogNorm
+
+    plan = spec.plan
+    ax.imshow(plan.walls, origin="lower", extent=(0.0, plan.width_m, 0.0, plan.height_m),
+              cmap="Greys", vmin=0, vmax=2.5, interpolation="nearest")  # fmt: skip
+    p = np.clip(belief[:, 2], 1e-12, None)
+    order = np.argsort(p)
+    points = ax.scatter(belief[order, 0], belief[order, 1], c=p[order], s=6, cmap="magma_r",
+                        norm=LogNorm(vmin=max(p.max() * 1e-6, 1e-12), vmax=p.max()),
+                        linewidths=0)  # fmt: skip
+    ax.plot(*plan.source_m, marker="*", color="tab:red", markersize=10, linestyle="",
+            label="true source")  # fmt: skip
+    best = belief[np.argmax(belief[:, 2])]
+    ax.plot(best[0], best[1], marker="+", color="tab:blue", markersize=10, linestyle="",
+            label="most probable")  # fmt: skip
+    ax.set_xlim(0.0, plan.width_m)
+    ax.set_ylim(0.0, plan.height_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{spec.agent_label}: final posterior of the source position")
+    ax.legend(loc="lower right", fontsize=FONT_SIZE_PT - 1, framealpha=0.9)
+    fig.colorbar(points, ax=ax, label="posterior probability")
 
 
 def save_flight(
