@@ -58,3 +58,20 @@ def test_python_loop_trace_matches_compiled_trace() -> None:
     cols = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]  # all but α, which the Python loop leaves NaN
     np.testing.assert_allclose(a.log[:, cols], b.log[:, cols], atol=1e-9)
     np.testing.assert_allclose(a.samples_dbm, b.samples_dbm, atol=1e-9)
+
+
+def test_python_navigators_on_processes_give_the_same_batch(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Force the process pool (normally only for batches worth a few seconds).
+    from rfseek.engine import batch
+
+    monkeypatch.setattr(batch, "PROCESS_BREAK_EVEN_S", 0.0)
+    spec = EpisodeSpec(plan=builtin_map("toy"), agent=PyRandomWalk(), t_max_s=100.0)
+    seen: list[int] = []
+    on_processes = run_batch(spec, 9, seed=8, first_episode=3, workers=2, progress=seen.append)
+    serial = run_batch(spec, 9, seed=8, first_episode=3, workers=1)
+    assert sum(seen) == 9
+    np.testing.assert_array_equal(on_processes.episode, np.arange(3, 12))
+    for f in ("time_s", "success", "epochs", "redraws", "metres_flown", "final_distance_m"):
+        np.testing.assert_array_equal(getattr(on_processes, f), getattr(serial, f))

@@ -4,15 +4,20 @@ Episode ``i`` of a batch with root seed ``seed`` draws everything (its fading fi
 then every agent and obstacle draw) from ``Generator(PCG64(SeedSequence(seed,
 spawn_key=(*stream, i))))`` — exactly the i-th child of ``SeedSequence(seed).spawn(...)`` —
 so its result does not depend on the batch size, the worker count or the order of work.
-The compiled episode releases the GIL, so plain threads run episodes in parallel.
+The compiled episode releases the GIL, so plain threads run its episodes in parallel; Python
+navigators hold the GIL, so their batches go to spawned processes, in chunks.
 """
 
 from __future__ import annotations
 
+import itertools
+import multiprocessing
 import os
+import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -161,6 +166,76 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+PROCESS_BREAK_EVEN_S = 5.0  # [s] of estimated serial work left before processes pay off
+
+
+def _python_chunk(
+    spec: EpisodeSpec, n: int, seed: int, first: int, stream: tuple[int, ...]
+) -> BatchResult:
+    """A chunk of a Python navigator's batch (run in a worker process, or here)."""
+    return run_batch(spec, n, seed, first_episode=first, stream=stream, workers=1)
+
+
+def _run_python_batch(
+    spec: EpisodeSpec,
+    n_episodes: int,
+    seed: int,
+    first_episode: int,
+    stream: tuple[int, ...],
+    n_workers: int,
+    progress: Callable[[int], None] | None,
+) -> BatchResult:
+    """A Python navigator's batch: the first episodes here, timed; the rest on processes
+    if the time they would take here repays starting the processes (about a second each).
+    """
+    t0 = time.perf_counter()
+    head = _python_chunk(spec, n_workers, seed, first_episode, stream)
+    if progress is not None:
+        progress(n_workers)
+    rest_n = n_episodes - n_workers
+    rest_first = first_episode + n_workers
+    estimate_s = (time.perf_counter() - t0) / n_workers * rest_n
+    if estimate_s < PROCESS_BREAK_EVEN_S:
+        rest = run_batch(spec, rest_n, seed, first_episode=rest_first, stream=stream,
+                         workers=1, progress=progress)  # fmt: skip
+        return _merge([head, rest])
+    n_chunks = min(rest_n, 4 * n_workers)
+    bounds = rest_first + np.linspace(0, rest_n, n_chunks + 1).round().astype(int)
+    parts = [head]
+    context = multiprocessing.get_context("spawn")  # never fork a threaded parent
+    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
+        futures = {
+            pool.submit(_python_chunk, spec, int(hi - lo), seed, int(lo), stream): int(hi - lo)
+            for lo, hi in itertools.pairwise(bounds)
+            if hi > lo
+        }
+        for future in as_completed(futures):
+            parts.append(future.result())
+            if progress is not None:
+                progress(futures[future])
+    return _merge(parts)
+
+
+def _merge(parts: list[BatchResult]) -> BatchResult:
+    """Batches of consecutive episodes, in episode order, as one."""
+    parts = sorted((p for p in parts if p.n), key=lambda r: int(r.episode[0]))
+
+    def cat(name: str) -> npt.NDArray[Any]:
+        return np.concatenate([getattr(r, name) for r in parts])
+
+    return BatchResult(
+        episode=cat("episode"),
+        time_s=cat("time_s"),
+        success=cat("success"),
+        epochs=cat("epochs"),
+        metres_flown=cat("metres_flown"),
+        redraws=cat("redraws"),
+        final_distance_m=cat("final_distance_m"),
+        q_tables=cat("q_tables"),
+        oracle_time_s=parts[0].oracle_time_s,
+    )
+
+
 def run_batch(
     spec: EpisodeSpec,
     n_episodes: int,
@@ -173,15 +248,26 @@ def run_batch(
 ) -> BatchResult:
     """Run episodes ``first_episode .. first_episode + n_episodes − 1`` of a cell.
 
-    ``workers`` threads (default: all cores) share the work; ``progress`` is called with the
-    number of episodes just finished. Memory does not grow with episode length.
+    ``workers`` (default: all cores) share the work: threads for the compiled learners (numba
+    releases the GIL), processes for Python navigators (which hold it), whenever there are
+    enough episodes to repay starting them. ``progress`` is called with the number of
+    episodes just finished. Memory does not grow with episode length.
     """
     if n_episodes < 0 or int(n_episodes) != n_episodes:
         raise ConfigError(f"n_episodes must be a non-negative integer, got {n_episodes!r}")
     if workers is not None and workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers!r}")
-    params = spec.kernel_params()
     n_workers = min(workers or default_workers(), max(1, n_episodes))
+    if (
+        not isinstance(spec.agent, TabularAgent)
+        and n_workers > 1
+        and n_episodes > n_workers
+        and not multiprocessing.current_process().daemon  # e.g. a Dask worker process
+    ):
+        return _run_python_batch(
+            spec, n_episodes, seed, first_episode, tuple(stream), n_workers, progress
+        )
+    params = spec.kernel_params()
     n_states = spec.q_rows
     time_s = np.empty(n_episodes)
     success = np.zeros(n_episodes, dtype=np.bool_)
