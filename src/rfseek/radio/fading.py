@@ -103,6 +103,16 @@ class Fading:
         """k = 2π / λ [rad/m]."""
         return 2.0 * math.pi / self.wavelength_m
 
+    @property
+    def generator_code(self) -> int:
+        """Integer code of the generator for the compiled kernels."""
+        return GENERATOR_CODES[self.generator]
+
+    @property
+    def iid_sigma(self) -> float:
+        """Std of each quadrature of the iid diffuse part (0 unless ``iid``): √(1/(2(K+1)))."""
+        return math.sqrt(0.5 / (self.k_factor + 1.0)) if self.generator == "iid" else 0.0
+
     def doppler_hz(self, speed_mps: float) -> float:
         """Maximum Doppler shift f_d = v·f_c / c [Hz] (= v/λ)."""
         return speed_mps * self.carrier_hz / SPEED_OF_LIGHT_MPS
@@ -126,10 +136,9 @@ class Fading:
             los = [math.sqrt(los_power), k * math.cos(a0), k * math.sin(a0), phi0]
             waves.append(np.array(los, dtype=np.float64).reshape(4, 1))
         table = np.concatenate(waves, axis=1) if waves else np.zeros((4, 0))
-        sigma = math.sqrt(diffuse_power / 2.0) if self.generator == "iid" else 0.0
         return FadingField(
             table=np.ascontiguousarray(table, dtype=np.float64),
-            iid_sigma=sigma,
+            iid_sigma=self.iid_sigma,
             generator=self.generator,
             temporal=self.domain == "temporal",
         )
