@@ -7,6 +7,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -84,3 +85,15 @@ def test_best_window_is_the_smallest_censored_median() -> None:
     assert best[0].censored_median_ratio == 2.0
     table = compare_markdown(cells)
     assert "4 s: > T_max (20%)" in table and "| m | a | 2 | 1 | 0% (0/10) | > T_max | – |" in table
+
+
+def test_run_compare_same_cells_on_processes_and_in_process() -> None:
+    from rfseek.cli.compare import run_compare
+
+    kwargs = {"episodes": 3, "seed": 4, "t_max_s": 120.0}
+    args = (["toy"], ["gradient", "bayes", "q-varying"], [1.0], [0.5, 1.0])
+    parallel = run_compare(*args, workers=2, **kwargs)  # type: ignore[arg-type]
+    serial = run_compare(*args, workers=1, **kwargs)  # type: ignore[arg-type]
+    assert [(c.agent, c.window_s) for c in parallel] == [(c.agent, c.window_s) for c in serial]
+    for a, b in zip(parallel, serial, strict=True):
+        np.testing.assert_equal(a.summary.as_dict(), b.summary.as_dict())  # NaN == NaN here

@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import csv
 import math
+import multiprocessing
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
@@ -27,7 +29,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
 from rfseek.agents import make_agent
-from rfseek.engine import EpisodeSpec, Summary, run_batch, summarize
+from rfseek.engine import EpisodeSpec, Summary, default_workers, run_batch, summarize
 from rfseek.errors import ConfigError
 from rfseek.world import load_map
 
@@ -108,20 +110,47 @@ def run_compare(
     task = None
     if progress is not None:
         task = progress.add_task("compare", total=len(specs) * episodes)
-    cells: list[CompareCell] = []
-    for plan, name, v, w, spec in specs:
+
+    def advance(k: int) -> None:
+        if progress is not None and task is not None:
+            progress.advance(task, k)
+
+    n_workers = min(workers or default_workers(), len(specs))
+    results: dict[int, tuple[Summary, float]] = {}
+    python_cells = [i for i, item in enumerate(specs) if not item[4].compiled]
+    if n_workers > 1 and len(python_cells) > 1:
+        # Python navigators hold the GIL: run their cells side by side in processes.
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
+            futures = {
+                pool.submit(_run_cell, specs[i][4], episodes, seed, 1): i for i in python_cells
+            }
+            for future in as_completed(futures):
+                results[futures[future]] = future.result()
+                advance(episodes)
+    for i, (plan, name, v, w, spec) in enumerate(specs):
+        if i in results:
+            continue
         if progress is not None and task is not None:
             progress.update(task, description=f"{plan.name} · {name} · {v:g} m/s · {w:g} s")
+        results[i] = _run_cell(spec, episodes, seed, workers, advance)
+    return [
+        CompareCell(plan.name, name, v, w, *results[i])
+        for i, (plan, name, v, w, _) in enumerate(specs)
+    ]
 
-        def advance(k: int) -> None:
-            if progress is not None and task is not None:
-                progress.advance(task, k)
 
-        start = time.perf_counter()
-        result = run_batch(spec, episodes, seed, workers=workers, progress=advance)
-        wall_s = time.perf_counter() - start
-        cells.append(CompareCell(plan.name, name, v, w, summarize(result), wall_s))
-    return cells
+def _run_cell(
+    spec: EpisodeSpec,
+    episodes: int,
+    seed: int,
+    workers: int | None,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[Summary, float]:
+    """One cell: its summary and wall time [s] (a top-level function, for worker processes)."""
+    start = time.perf_counter()
+    result = run_batch(spec, episodes, seed, workers=workers, progress=progress)
+    return summarize(result), time.perf_counter() - start
 
 
 def _best_key(cell: CompareCell) -> tuple[float, float, float]:
