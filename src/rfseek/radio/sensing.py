@@ -120,6 +120,25 @@ def _second_line_region(lines: npt.NDArray[np.float64]) -> tuple[float, bool]:
 
 
 @nb.njit(cache=True, nogil=True)
+def iid_power(
+    iid_sigma: float,
+    rng: np.random.Generator,
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+) -> float:
+    """|h|² of one ``iid`` sample: the phasors (a LOS wave, if any) plus a fresh complex
+    Gaussian of σ = ``iid_sigma`` per quadrature, drawn from ``rng`` (real part first)."""
+    sr = 0.0
+    si = 0.0
+    for m in range(re.shape[0]):
+        sr += re[m]
+        si += im[m]
+    sr += iid_sigma * rng.standard_normal()
+    si += iid_sigma * rng.standard_normal()
+    return sr * sr + si * si
+
+
+@nb.njit(cache=True, nogil=True)
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -171,14 +190,7 @@ def sense_leg(
         else:
             power = rotate_and_power(re, im, rot_re, rot_im)
             if generator == 2:
-                sr = 0.0
-                si = 0.0
-                for m in range(re.shape[0]):
-                    sr += re[m]
-                    si += im[m]
-                sr += iid_sigma * rng.standard_normal()
-                si += iid_sigma * rng.standard_normal()
-                power = sr * sr + si * si
+                power = iid_power(iid_sigma, rng, re, im)
         power = max(power, POWER_FLOOR)
         ddx = x - source_x
         ddy = y - source_y
@@ -457,14 +469,7 @@ def sense_line(
             if generator == 0:
                 power = 1.0
             elif generator == 2:
-                sr = 0.0
-                si = 0.0
-                for m in range(re.shape[0]):
-                    sr += re[m]
-                    si += im[m]
-                sr += iid_sigma * rng.standard_normal()
-                si += iid_sigma * rng.standard_normal()
-                power = sr * sr + si * si
+                power = iid_power(iid_sigma, rng, re, im)
             along = speed_mps * tau
             ddx = x0 + along * ux - source_x
             ddy = y0 + along * uy - source_y
