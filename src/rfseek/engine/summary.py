@@ -19,9 +19,6 @@ from scipy import stats
 
 from .batch import BatchResult
 
-Z95 = 1.959963984540054
-
-
 @dataclass(frozen=True)
 class Summary:
     """Summary of one cell (times in seconds; ``inf`` means beyond T_max)."""
@@ -49,14 +46,15 @@ class Summary:
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a binomial proportion."""
+    """Wilson score 95 % interval of a binomial proportion (``scipy.stats.binomtest``).
+
+    Clipped to [0, 1] (scipy already returns exactly 0 at k = 0 and 1 at k = n); NaN bounds
+    for no trials.
+    """
     if n == 0:
         return (math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + Z95**2 / n
-    centre = (p + Z95**2 / (2 * n)) / denom
-    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = stats.binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
+    return (max(0.0, float(ci.low)), min(1.0, float(ci.high)))
 
 
 def mean_interval(values: npt.NDArray[np.float64]) -> tuple[float, float, float]:
