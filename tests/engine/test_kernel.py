@@ -96,7 +96,7 @@ def _check_trace_inside(spec: EpisodeSpec, seed: int) -> None:
         # The flown displacement is along the flown heading.
         assert xs[k + 1] - xs[k] == pytest.approx(flown[k] * HEADING_UX[a], abs=1e-9)
         assert ys[k + 1] - ys[k] == pytest.approx(flown[k] * HEADING_UY[a], abs=1e-9)
-    assert out[2] == len(flown)
+    assert out.epochs == len(flown)
 
 
 @settings(max_examples=25, deadline=None)
@@ -154,7 +154,7 @@ def test_episode_success_by_state_rule_has_state_one_last() -> None:
     for seed in range(5):  # seeds whose episodes reach the source before T_max
         out, trace = run_one(spec, seed)
         states = trace.column("state")
-        assert out[1], f"seed {seed} truncated: pick seeds that succeed"
+        assert out.success, f"seed {seed} truncated: pick seeds that succeed"
         assert states[-1] == 1 and np.all(states[:-1] > 1)
         assert trace.column("rss_avg_dbm")[-1] > -40.0
 
@@ -164,19 +164,39 @@ def test_episode_success_by_radius_rule() -> None:
                        success_radius_m=3.0)  # fmt: skip
     for seed in range(5):  # seeds whose episodes reach the source before T_max
         out, trace = run_one(spec, seed)
-        assert out[1], f"seed {seed} truncated: pick seeds that succeed"
+        assert out.success, f"seed {seed} truncated: pick seeds that succeed"
         x, y = trace.column("x_m"), trace.column("y_m")
         assert len(x) > 1, f"seed {seed} succeeded in its first epoch: pick another"
         d_prev = math.hypot(x[-2] - 35.0, y[-2] - 35.0)
         # The last epoch came within r_v of the source at one of its samples.
-        assert min(d_prev, out[5]) <= 3.0 + spec.step_m
+        assert min(d_prev, out.final_distance_m) <= 3.0 + spec.step_m
+
+
+def test_episode_state1_time_is_the_first_epoch_at_state_one() -> None:
+    # Recorded under both rules; under the state rule it is the success time itself.
+    for success in ("state", "radius"):
+        spec = EpisodeSpec(plan=box_plan(), speed_mps=2.0, window_s=1.0, success=success,
+                           success_radius_m=1.0, t_max_s=300.0)  # fmt: skip
+        reached = 0
+        for seed in range(6):
+            out, trace = run_one(spec, seed)
+            states, t = trace.column("state"), trace.column("time_s")
+            at_one = np.flatnonzero(states == 1)
+            if at_one.size:
+                reached += 1
+                assert out.state1_time_s == t[at_one[0]]
+            else:
+                assert math.isnan(out.state1_time_s)
+            if success == "state":
+                assert (out.state1_time_s == out.time_s) == out.success
+        assert reached >= 3, "pick seeds whose episodes reach s = 1"
 
 
 def test_episode_truncates_at_t_max_and_keeps_learning() -> None:
     spec = EpisodeSpec(plan=builtin_map("toy"), speed_mps=0.5, window_s=0.5, t_max_s=5.0,
                        channel=Channel(p_tx_dbm=-100.0))  # fmt: skip
     out, trace = run_one(spec, 7)
-    t, terminated, epochs = out[0], out[1], out[2]
+    t, terminated, epochs = out.time_s, out.success, out.epochs
     assert not terminated
     assert t == pytest.approx(5.0) and epochs == 10
     assert np.count_nonzero(trace.q) > 0  # updates happened, including at truncation
@@ -188,7 +208,7 @@ def test_episode_log_columns_are_consistent() -> None:
     assert trace.log.shape[1] == len(LOG_COLUMNS)
     t = trace.column("time_s")
     np.testing.assert_allclose(np.diff(t), 0.5)
-    assert t[-1] == pytest.approx(out[0])
+    assert t[-1] == pytest.approx(out.time_s)
     rss = trace.column("rss_avg_dbm")
     np.testing.assert_allclose(trace.column("reward_db")[1:], np.diff(rss), atol=1e-12)
     n = spec.n_samples
@@ -200,7 +220,7 @@ def test_temporal_and_iid_channels_run() -> None:
     for fading in (Fading(domain="temporal"), Fading(generator="iid"), Fading(k_factor=3.0)):
         spec = EpisodeSpec(plan=box_plan(), channel=Channel(fading=fading), t_max_s=200.0)
         out, _ = run_one(spec, 0)
-        assert out[2] >= 1 and math.isfinite(out[5])
+        assert out.epochs >= 1 and math.isfinite(out.final_distance_m)
 
 
 @settings(max_examples=200, deadline=None)

@@ -113,3 +113,44 @@ def test_store_atomic_write_leaves_old_file_when_interrupted(tmp_path: Path) -> 
     with pytest.raises(TypeError):
         atomic_write_text(path, 42)  # type: ignore[arg-type]
     assert path.read_text() == "old" and not list(tmp_path.glob("*.tmp"))
+
+
+def test_store_radius_rule_appends_the_state1_columns_and_reruns_older_cells(
+    tmp_path: Path,
+) -> None:
+    from rfseek.engine import STATE1_COLUMN, STATE1_FIELDS
+    from rfseek.experiments.store import RADIUS_SUMMARY_COLUMNS
+
+    config = tiny_config(episodes=4, episode={"t_max_s": 300.0, "success": "radius"})
+    out = tmp_path / "r"
+    run_sweep(config, out)
+    path = out / "cells" / "q-varying_v1.0_w0.5.csv"
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == (*RESULT_COLUMNS, STATE1_COLUMN)
+    with (out / "summary.csv").open() as fh:
+        header = next(csv.reader(fh))
+    assert tuple(header) == RADIUS_SUMMARY_COLUMNS and tuple(header[-2:]) == STATE1_FIELDS
+    got = read_summary(out)
+    assert all(0.0 <= r.summary.state1_rate <= 1.0 for r in got)
+    before = _tables(out)
+    # A cell written before the s = 1 time was recorded: named, not counted, run again.
+    text = path.read_text().splitlines()
+    path.write_text("\n".join(line.rsplit(",", 1)[0] for line in text) + "\n")
+    warned: list[str] = []
+    with SweepStore.open(out, config, resume=True, on_warning=warned.append) as store:
+        assert "q-varying_v1.0_w0.5" not in store.completed()
+    assert len(warned) == 1 and "s = 1 time" in warned[0] and "run again on resume" in warned[0]
+    assert run_sweep(config, out, resume=True, on_warning=warned.append).ran == (
+        "q-varying_v1.0_w0.5",
+    )
+    assert _tables(out) == before
+
+
+def test_store_state_rule_summary_has_no_state1_columns(tmp_path: Path) -> None:
+    out = tmp_path / "s"
+    run_sweep(tiny_config(episodes=2), out)
+    with (out / "summary.csv").open() as fh:
+        assert tuple(next(csv.reader(fh))) == SUMMARY_COLUMNS
+    assert "state1_rate" not in SUMMARY_COLUMNS
+    assert all(r.summary.state1_rate != r.summary.state1_rate for r in read_summary(out))  # NaN

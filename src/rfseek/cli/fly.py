@@ -80,7 +80,7 @@ def fly_command(
     )  # fmt: skip
     console = Console()
     outcome, trace = run_one(spec, seed)
-    time_s, reached, epochs, metres, redraws, final_m = outcome
+    reached = outcome.success
     from rfseek.plots.flight import save_animation, save_flight
 
     written = save_flight(spec, trace, out, success=bool(reached), pdf=pdf)
@@ -93,9 +93,10 @@ def fly_command(
         written.append(log)
     verdict = "[green]reached the source[/]" if reached else "[yellow]truncated at T_max[/]"
     console.print(
-        f"{spec.agent_label} on {spec.plan.name}: {verdict} after {time_s:.1f} s "
-        f"({epochs} epochs, {metres:.0f} m flown, {redraws} re-draws, final distance "
-        f"{final_m:.1f} m; oracle {spec.oracle_time_s:.1f} s)"
+        f"{spec.agent_label} on {spec.plan.name}: {verdict} after {outcome.time_s:.1f} s "
+        f"({outcome.epochs} epochs, {outcome.metres_flown:.0f} m flown, {outcome.redraws} "
+        f"re-draws, final distance {outcome.final_distance_m:.1f} m; "
+        f"oracle {spec.oracle_time_s:.1f} s)"
     )
     for path in written:
         console.print(f"wrote {path}")

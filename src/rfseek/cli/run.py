@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 from rich.table import Table
 
-from rfseek.engine import RESULT_COLUMNS, BatchResult, Summary, run_batch, summarize
+from rfseek.engine import BatchResult, Summary, run_batch, summarize
 from rfseek.errors import ConfigError
 from rfseek.experiments.config import RunConfig
 from rfseek.outputs import atomic_write_text, check_outputs
@@ -25,7 +25,7 @@ from ._outputs import ForceOpt
 def write_rows(result: BatchResult, path: Path) -> None:
     """Write per-episode rows as CSV, atomically (``rfseek.outputs``)."""
     buf = io.StringIO(newline="")
-    writer = csv.DictWriter(buf, fieldnames=list(RESULT_COLUMNS))
+    writer = csv.DictWriter(buf, fieldnames=list(result.columns))
     writer.writeheader()
     writer.writerows(result.rows())
     atomic_write_text(path, buf.getvalue())

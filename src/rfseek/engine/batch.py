@@ -26,7 +26,7 @@ from rfseek.agents import TabularAgent
 from rfseek.agents.base import Navigator
 from rfseek.errors import ConfigError
 
-from .kernel import LOG_COLUMNS, EpisodeParams, run_episode
+from .kernel import LOG_COLUMNS, EpisodeOutcome, EpisodeParams, run_episode
 from .pyloop import run_python_episode
 from .spec import EpisodeSpec
 
@@ -41,6 +41,12 @@ RESULT_COLUMNS = (
     "oracle_time_s",
     "time_ratio",
 )
+STATE1_COLUMN = "state1_time_s"  # appended under the radius rule only (docs/model.md §5.2)
+
+
+def result_columns(radius_rule: bool) -> tuple[str, ...]:
+    """The per-episode columns: ``RESULT_COLUMNS``, plus the s = 1 time under the radius rule."""
+    return (*RESULT_COLUMNS, STATE1_COLUMN) if radius_rule else RESULT_COLUMNS
 
 
 def episode_rng(seed: int, index: int, stream: Sequence[int] = ()) -> np.random.Generator:
@@ -83,6 +89,9 @@ class BatchResult:
     final_distance_m: npt.NDArray[np.float64]
     q_tables: npt.NDArray[np.float64]  # (n_episodes, n_states, 8)
     oracle_time_s: float
+    # First time [s] P̄ reached s = 1 (NaN: never), kept under the radius rule only; under
+    # the paper's rule s = 1 is the success itself and this is None.
+    state1_time_s: npt.NDArray[np.float64] | None = None
 
     @property
     def n(self) -> int:
@@ -94,10 +103,15 @@ class BatchResult:
         """Convergence time over the oracle's time (NaN where truncated)."""
         return np.where(self.success, self.time_s / self.oracle_time_s, np.nan)
 
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The columns of ``rows``."""
+        return result_columns(self.state1_time_s is not None)
+
     def rows(self) -> list[dict[str, float | int | bool]]:
-        """One dict per episode with the ``RESULT_COLUMNS``."""
+        """One dict per episode with the ``columns``."""
         ratio = self.time_ratio
-        return [
+        rows: list[dict[str, float | int | bool]] = [
             {
                 "episode": int(self.episode[i]),
                 "time_s": float(self.time_s[i]),
@@ -111,9 +125,10 @@ class BatchResult:
             }
             for i in range(self.n)
         ]
-
-
-Outcome = tuple[float, bool, int, float, int, float]
+        if self.state1_time_s is not None:
+            for row, t in zip(rows, self.state1_time_s, strict=True):
+                row[STATE1_COLUMN] = float(t)
+        return rows
 
 
 def _episode(
@@ -123,11 +138,11 @@ def _episode(
     q: npt.NDArray[np.float64],
     log: npt.NDArray[np.float64],
     samples: npt.NDArray[np.float64],
-) -> tuple[Outcome, Navigator | None]:
+) -> tuple[EpisodeOutcome, Navigator | None]:
     """One episode on the compiled loop or the Python loop; ``q`` receives the Q-table."""
     table, site = spec.draw_channel(rng)
     if isinstance(spec.agent, TabularAgent):
-        return run_episode(params, table, site, rng, q, log, samples), None
+        return EpisodeOutcome._make(run_episode(params, table, site, rng, q, log, samples)), None
     out, nav = run_python_episode(
         spec, spec.agent, params, table, site, rng, log if log.shape[0] else None,
         samples if samples.shape[0] else None,
@@ -140,7 +155,7 @@ def _episode(
 
 def run_one(
     spec: EpisodeSpec, seed: int, index: int = 0, *, stream: Sequence[int] = ()
-) -> tuple[Outcome, EpisodeTrace]:
+) -> tuple[EpisodeOutcome, EpisodeTrace]:
     """Run a single episode with its full trace (a batch of one, plus the log)."""
     params = spec.kernel_params()
     rng = episode_rng(seed, index, stream)
@@ -148,7 +163,7 @@ def run_one(
     log = np.full((spec.max_epochs + 1, len(LOG_COLUMNS)), np.nan)
     samples = np.full((spec.max_epochs + 1) * spec.n_samples, np.nan)
     out, nav = _episode(spec, params, rng, q, log, samples)
-    epochs = int(out[2])
+    epochs = int(out.epochs)
     trace = EpisodeTrace(
         log=log[:epochs],
         samples_dbm=samples[: epochs * spec.n_samples],
@@ -223,6 +238,7 @@ def _merge(parts: list[BatchResult]) -> BatchResult:
     def cat(name: str) -> npt.NDArray[Any]:
         return np.concatenate([getattr(r, name) for r in parts])
 
+    state1 = None if parts[0].state1_time_s is None else cat("state1_time_s")
     return BatchResult(
         episode=cat("episode"),
         time_s=cat("time_s"),
@@ -233,6 +249,7 @@ def _merge(parts: list[BatchResult]) -> BatchResult:
         final_distance_m=cat("final_distance_m"),
         q_tables=cat("q_tables"),
         oracle_time_s=parts[0].oracle_time_s,
+        state1_time_s=state1,
     )
 
 
@@ -275,6 +292,7 @@ def run_batch(
     metres = np.empty(n_episodes)
     redraws = np.zeros(n_episodes, dtype=np.int64)
     final = np.empty(n_episodes)
+    state1 = np.empty(n_episodes)
     q_tables = np.zeros((n_episodes, n_states, 8))
     empty_log = np.empty((0, len(LOG_COLUMNS)))
     empty_samples = np.empty(0)
@@ -282,7 +300,9 @@ def run_batch(
     def work(k: int) -> int:
         rng = episode_rng(seed, first_episode + k, stream)
         out, _ = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples)
-        time_s[k], success[k], epochs[k], metres[k], redraws[k], final[k] = out
+        time_s[k], success[k], epochs[k] = out.time_s, out.success, out.epochs
+        metres[k], redraws[k], final[k] = out.metres_flown, out.redraws, out.final_distance_m
+        state1[k] = out.state1_time_s
         if progress is not None:
             progress(1)
         return k
@@ -304,4 +324,5 @@ def run_batch(
         final_distance_m=final,
         q_tables=q_tables,
         oracle_time_s=spec.oracle_time_s,
+        state1_time_s=state1 if spec.success == "radius" else None,
     )

@@ -85,6 +85,54 @@ class EpisodeParams(NamedTuple):
     t_max_s: float
 
 
+class FirstEpoch(NamedTuple):
+    """What ``first_step`` returns, by name (the random first epoch)."""
+
+    heading_chosen: int
+    x_m: float
+    y_m: float
+    heading_flown: int
+    flown_m: float
+    redraws: int
+    rss_avg_dbm: float
+    time_s: float
+    state: int  # 0-based
+    terminated: bool
+    truncated: bool
+
+
+class Epoch(NamedTuple):
+    """What ``step`` returns, by name (one epoch on a chosen heading)."""
+
+    x_m: float
+    y_m: float
+    heading_flown: int
+    flown_m: float
+    redraws: int
+    rss_avg_dbm: float
+    time_s: float
+    state: int  # 0-based
+    reward_db: float
+    terminated: bool
+    truncated: bool
+
+
+class EpisodeOutcome(NamedTuple):
+    """What ``run_episode`` returns, by name (one episode's outcome).
+
+    The compiled functions return plain tuples in these orders; Python code wraps them
+    (``EpisodeOutcome._make(run_episode(...))``) and reads them by name.
+    """
+
+    time_s: float  # at success, or at truncation
+    success: bool  # terminated (False: truncated at T_max)
+    epochs: int
+    metres_flown: float
+    redraws: int
+    final_distance_m: float
+    state1_time_s: float  # first time P̄ reached Table 1's s = 1 (NaN: never in the episode)
+
+
 @nb.njit(cache=True, nogil=True)
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
@@ -304,13 +352,15 @@ def run_episode(
     q: npt.NDArray[np.float64],
     log: npt.NDArray[np.float64],
     samples_out: npt.NDArray[np.float64],
-) -> tuple[float, bool, int, float, int, float]:
+) -> tuple[float, bool, int, float, int, float, float]:
     """One episode, from the random first epoch to success or T_max (Algorithm 1).
 
     ``q`` (n_states, 8) is learned in place. ``log`` (epochs, len(LOG_COLUMNS)) and
     ``samples_out`` (epochs·n,) are filled while they have room (pass empty arrays to keep
     nothing). Returns (flight time [s], terminated, epochs, metres flown, re-draws, final
-    distance to the source [m]); not terminated means truncated at T_max.
+    distance to the source [m], first time [s] of s = 1 or NaN): ``EpisodeOutcome``'s
+    order; not terminated means truncated at T_max. The s = 1 time is only recorded: under
+    the paper's rule it is the success time, under the radius rule the paper's event.
     """
     n = p.n_samples
     scratch = np.empty((4, table.shape[1]))
@@ -320,6 +370,7 @@ def run_episode(
     epochs = 1
     metres = flown
     total_redraws = redraws
+    state1_t = t if s == 0 else math.nan
     _log_epoch(log, 0, t, x, y, first, a, redraws, flown, mean, s, 0.0, 0.0)
     while not (terminated or truncated):
         row = s if p.n_states > 1 else 0
@@ -350,6 +401,8 @@ def run_episode(
         epochs += 1
         metres += flown
         total_redraws += redraws
+        if s_next == 0 and math.isnan(state1_t):
+            state1_t = t
         s = s_next
     final = math.hypot(x - p.source_x_m, y - p.source_y_m)
-    return t, terminated, epochs, metres, total_redraws, final
+    return t, terminated, epochs, metres, total_redraws, final, state1_t

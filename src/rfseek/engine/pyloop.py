@@ -8,7 +8,6 @@ and a learner in the kernel fly the same world with the same draws.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -16,51 +15,17 @@ import numpy.typing as npt
 from rfseek.agents.base import EpochResult, Navigator, PythonAgent
 from rfseek.radio.site import Site
 
-from .kernel import LOG_COLUMNS, N_HEADINGS, EpisodeParams, first_step, step
+from .kernel import (
+    LOG_COLUMNS,
+    N_HEADINGS,
+    EpisodeOutcome,
+    EpisodeParams,
+    Epoch,
+    FirstEpoch,
+    first_step,
+    step,
+)
 from .spec import EpisodeSpec
-
-
-class FirstEpoch(NamedTuple):
-    """What ``kernel.first_step`` returns, by name (the random first epoch)."""
-
-    heading_chosen: int
-    x_m: float
-    y_m: float
-    heading_flown: int
-    flown_m: float
-    redraws: int
-    rss_avg_dbm: float
-    time_s: float
-    state: int  # 0-based
-    terminated: bool
-    truncated: bool
-
-
-class Epoch(NamedTuple):
-    """What ``kernel.step`` returns, by name (one epoch on a chosen heading)."""
-
-    x_m: float
-    y_m: float
-    heading_flown: int
-    flown_m: float
-    redraws: int
-    rss_avg_dbm: float
-    time_s: float
-    state: int  # 0-based
-    reward_db: float
-    terminated: bool
-    truncated: bool
-
-
-class EpisodeOutcome(NamedTuple):
-    """One episode's outcome, in the order of ``kernel.run_episode``'s outcome tuple."""
-
-    time_s: float
-    success: bool
-    epochs: int
-    metres_flown: float
-    redraws: int
-    final_distance_m: float
 
 
 def run_python_episode(
@@ -73,8 +38,8 @@ def run_python_episode(
     log: npt.NDArray[np.float64] | None = None,
     samples_out: npt.NDArray[np.float64] | None = None,
 ) -> tuple[EpisodeOutcome, Navigator]:
-    """One episode of a Python navigator; returns its outcome (a tuple in the order of the
-    kernel's) and the navigator (for its final Q-table or belief)."""
+    """One episode of a Python navigator; returns its outcome (``kernel.EpisodeOutcome``, as
+    the compiled loop's) and the navigator (for its final Q-table or belief)."""
     nav = agent.navigator(spec.navigator_view, rng)
     n = params.n_samples
     scratch = np.empty((4, table.shape[1]))
@@ -85,6 +50,7 @@ def run_python_episode(
         first.heading_flown, first.flown_m, first.redraws, first.rss_avg_dbm, first.state
     )  # fmt: skip
     terminated, truncated = first.terminated, first.truncated
+    state1_t = t if s == 0 else math.nan
     reward = 0.0
     epochs, metres, total_redraws = 0, 0.0, 0
     while True:
@@ -110,6 +76,9 @@ def run_python_episode(
         x, y, t, a, flown, redraws = e.x_m, e.y_m, e.time_s, e.heading_flown, e.flown_m, e.redraws
         mean, s, reward = e.rss_avg_dbm, e.state, e.reward_db
         terminated, truncated = e.terminated, e.truncated
+        if s == 0 and math.isnan(state1_t):
+            state1_t = t
     final = math.hypot(x - params.source_x_m, y - params.source_y_m)
     assert log is None or log.shape[1] == len(LOG_COLUMNS)
-    return EpisodeOutcome(t, terminated, epochs, metres, total_redraws, final), nav
+    outcome = EpisodeOutcome(t, terminated, epochs, metres, total_redraws, final, state1_t)
+    return outcome, nav

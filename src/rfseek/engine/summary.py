@@ -6,6 +6,10 @@ time, the mean over successful episodes (Student-t 95 % interval, conditional on
 and the median over all episodes with truncated ones ranked last (exact under censoring at a
 fixed T_max), with a distribution-free order-statistic 95 % interval; a median or bound that
 falls among censored episodes is reported as infinite (read: "> T_max").
+
+Under the radius rule the paper's event (P̄ above −40 dBm, s = 1) is reported beside the
+success: the share of episodes that reached s = 1 before they ended, and the median of their
+first s = 1 times (``STATE1_FIELDS``, NaN under the paper's rule, where s = 1 is the success).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import numpy.typing as npt
 from scipy import stats
 
 from .batch import BatchResult
+
 
 @dataclass(frozen=True)
 class Summary:
@@ -39,10 +44,17 @@ class Summary:
     median_ratio: float
     mean_metres_flown: float
     mean_redraws: float
+    # The paper's s = 1 event under the radius rule (NaN under the state rule): the last
+    # columns of summary.csv, written only for radius-rule sweeps.
+    state1_rate: float = math.nan  # share of episodes that reached s = 1 before they ended
+    median_state1_time_s: float = math.nan  # median first s = 1 time of those [s]
 
     def as_dict(self) -> dict[str, float | int]:
         """Field name → value."""
         return asdict(self)
+
+
+STATE1_FIELDS = ("state1_rate", "median_state1_time_s")
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float]:
@@ -93,6 +105,11 @@ def summarize(result: BatchResult) -> Summary:
     censored = np.where(ok, result.time_s, math.inf)
     med, medlo, medhi = censored_median(censored)
     ratios = result.time_s[ok] / result.oracle_time_s
+    state1_rate = median_state1 = math.nan
+    if result.state1_time_s is not None and result.n:
+        reached = result.state1_time_s[~np.isnan(result.state1_time_s)]
+        state1_rate = reached.shape[0] / result.n
+        median_state1 = float(np.median(reached)) if reached.shape[0] else math.nan
     return Summary(
         n=result.n,
         successes=k,
@@ -110,4 +127,6 @@ def summarize(result: BatchResult) -> Summary:
         median_ratio=float(np.median(ratios)) if k else math.nan,
         mean_metres_flown=float(result.metres_flown.mean()) if result.n else math.nan,
         mean_redraws=float(result.redraws.mean()) if result.n else math.nan,
+        state1_rate=state1_rate,
+        median_state1_time_s=median_state1,
     )

@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.engine.batch import episode_rng
+from rfseek.engine.kernel import Epoch, FirstEpoch
 from rfseek.engine.kernel import first_step as first_epoch
 from rfseek.engine.kernel import step as env_epoch
 from rfseek.engine.spec import EpisodeSpec
@@ -242,17 +243,21 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         self._table, self._site = self._episode_spec.draw_channel(rng)
         self._scratch = np.empty((4, self._table.shape[1]))
         samples = np.empty(self._episode_spec.n_samples)
-        chosen, x, y, a, flown, redraws, mean, t, s, reached, _ = first_epoch(
-            self._params, self._table, self._site, rng, self._scratch, samples
+        e = FirstEpoch._make(
+            first_epoch(self._params, self._table, self._site, rng, self._scratch, samples)
         )
         self._started = True
         self._ended = None
-        self._x, self._y, self._t, self._mean, self._state, self._reward = x, y, t, mean, s, 0.0
-        self._path = [self._episode_spec.plan.start_m, (x, y)]
-        self._epoch_t, self._epoch_rss = [t], [mean]
+        self._x, self._y, self._t, self._mean = e.x_m, e.y_m, e.time_s, e.rss_avg_dbm
+        self._state, self._reward = e.state, 0.0
+        self._path = [self._episode_spec.plan.start_m, (e.x_m, e.y_m)]
+        self._epoch_t, self._epoch_rss = [e.time_s], [e.rss_avg_dbm]
         self._sample_chunks = [samples] if self.render_mode == "rgb_array" else []
         self._samples = samples
-        return self._observation(), self._info(chosen, a, flown, redraws, bool(reached))
+        info = self._info(
+            e.heading_chosen, e.heading_flown, e.flown_m, e.redraws, bool(e.terminated)
+        )
+        return self._observation(), info
 
     def step(
         self, action: np.int64 | int
@@ -268,21 +273,22 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
             )
         chosen = config.check_action(action)
         samples = np.empty(self._episode_spec.n_samples)
-        x, y, a, flown, redraws, mean, t, s, reward, terminated, truncated = env_epoch(
+        e = Epoch._make(env_epoch(
             self._params, self._table, self._site, self.np_random, self._scratch,
             self._x, self._y, self._t, self._mean, chosen, samples,
-        )  # fmt: skip
-        self._x, self._y, self._t, self._mean, self._state = x, y, t, mean, s
-        self._reward = float(reward)
+        ))  # fmt: skip
+        self._x, self._y, self._t, self._mean = e.x_m, e.y_m, e.time_s, e.rss_avg_dbm
+        self._state, self._reward = e.state, float(e.reward_db)
+        terminated, truncated = e.terminated, e.truncated
         self._samples = samples
-        self._path.append((x, y))
-        self._epoch_t.append(t)
-        self._epoch_rss.append(mean)
+        self._path.append((e.x_m, e.y_m))
+        self._epoch_t.append(e.time_s)
+        self._epoch_rss.append(e.rss_avg_dbm)
         if self.render_mode == "rgb_array":
             self._sample_chunks.append(samples)
         if terminated or truncated:
             self._ended = "terminated" if terminated else "truncated"
-        info = self._info(chosen, a, flown, redraws, bool(terminated))
+        info = self._info(chosen, e.heading_flown, e.flown_m, e.redraws, bool(terminated))
         return self._observation(), self._reward, bool(terminated), bool(truncated), info
 
     def render(self) -> npt.NDArray[np.uint8] | str | None:

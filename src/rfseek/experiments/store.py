@@ -5,7 +5,7 @@ Layout::
     DIR/
       config.toml          the resolved config (every default written out)
       manifest.json        versions, git commit, root seed, machine, start and end times
-      cells/<cell-id>.csv  one row per episode (``rfseek.engine.RESULT_COLUMNS``)
+      cells/<cell-id>.csv  one row per episode (``rfseek.engine.result_columns``)
       summary.csv          one row per finished cell (``SUMMARY_COLUMNS``), in config order
       .rfseek.lock         the writer's lock (``filelock``); .rfseek.lock.holder: who holds it
 
@@ -44,7 +44,15 @@ from typing import Any
 import numpy as np
 from filelock import FileLock, Timeout
 
-from rfseek.engine import RESULT_COLUMNS, BatchResult, Summary, summarize
+from rfseek.engine import (
+    RESULT_COLUMNS,
+    STATE1_COLUMN,
+    STATE1_FIELDS,
+    BatchResult,
+    Summary,
+    result_columns,
+    summarize,
+)
 from rfseek.errors import ConfigError, OutputError
 from rfseek.outputs import (
     TEMPORARY_GLOBS,
@@ -57,6 +65,7 @@ from .config import Cell, SweepConfig, config_differences, dumps_config, loads_c
 
 __all__ = [
     "CELL_COLUMNS",
+    "RADIUS_SUMMARY_COLUMNS",
     "SUMMARY_COLUMNS",
     "CellSummary",
     "DamagedCell",
@@ -65,11 +74,13 @@ __all__ = [
     "StoreLockedError",
     "SweepStore",
     "atomic_write_text",
+    "cell_columns",
     "input_files",
     "input_paths",
     "parse_cell_file",
     "read_summary",
     "result_from_rows",
+    "summary_columns",
 ]
 
 CONFIG_FILE = "config.toml"
@@ -81,7 +92,20 @@ HOLDER_FILE = ".rfseek.lock.holder"
 STORE_FILES = (LOCK_FILE, HOLDER_FILE)  # not results: a folder with only these is empty
 INPUTS_KEY = "inputs"  # the manifest's list of input files with their digests
 CELL_COLUMNS = ("cell_id", "navigator", "agent", "speed_mps", "window_s", "step_m")
-SUMMARY_COLUMNS = (*CELL_COLUMNS, *(f.name for f in fields(Summary)))
+SUMMARY_COLUMNS = (*CELL_COLUMNS, *(f.name for f in fields(Summary) if f.name not in STATE1_FIELDS))
+RADIUS_SUMMARY_COLUMNS = (*SUMMARY_COLUMNS, *STATE1_FIELDS)  # radius rule: the s = 1 event last
+
+
+def summary_columns(config: SweepConfig) -> tuple[str, ...]:
+    """``summary.csv``'s columns: the s = 1 event is appended under the radius rule only."""
+    return RADIUS_SUMMARY_COLUMNS if config.episode.success == "radius" else SUMMARY_COLUMNS
+
+
+def cell_columns(config: SweepConfig) -> tuple[str, ...]:
+    """A cell file's columns (``rfseek.engine.result_columns`` of the config's success rule)."""
+    return result_columns(config.episode.success == "radius")
+
+
 _INT_FIELDS = {"n", "successes"}
 
 
@@ -109,6 +133,7 @@ def result_from_rows(rows: Sequence[Mapping[str, Any]], oracle_time_s: float) ->
     def col(name: str, dtype: Any) -> Any:
         return np.array([rows[i][name] for i in range(n)], dtype=dtype)
 
+    state1 = col(STATE1_COLUMN, np.float64) if n and STATE1_COLUMN in rows[0] else None
     return BatchResult(
         episode=col("episode", np.int64),
         time_s=col("time_s", np.float64),
@@ -119,6 +144,7 @@ def result_from_rows(rows: Sequence[Mapping[str, Any]], oracle_time_s: float) ->
         final_distance_m=col("final_distance_m", np.float64),
         q_tables=np.zeros((n, 0, 8)),
         oracle_time_s=float(oracle_time_s),
+        state1_time_s=state1,
     )
 
 
@@ -152,10 +178,12 @@ def _field(path: Path, line: int, name: str, text: str) -> Any:
     return value
 
 
-def parse_cell_file(path: Path, episodes: int) -> list[dict[str, Any]]:
+def parse_cell_file(
+    path: Path, episodes: int, columns: Sequence[str] = RESULT_COLUMNS
+) -> list[dict[str, Any]]:
     """A stored cell's rows, checked strictly; raises ``DamagedCellError`` naming the fault.
 
-    The file must be UTF-8 with the header ``RESULT_COLUMNS``, exactly ``episodes`` rows
+    The file must be UTF-8 with the header ``columns`` (``cell_columns``), exactly ``episodes`` rows
     numbered 0..episodes-1 with one field per column, integers, booleans ``true``/``false``,
     finite floats where a time or distance is stored, and end with a newline (a file cut
     mid-row does not).
@@ -169,20 +197,23 @@ def parse_cell_file(path: Path, episodes: int) -> list[dict[str, Any]]:
     if not text.endswith("\n"):
         raise DamagedCellError(f"{path}: does not end with a newline (cut mid-row)")
     records = list(csv.reader(io.StringIO(text, newline="")))
-    if not records or tuple(records[0]) != RESULT_COLUMNS:
+    columns = tuple(columns)
+    if records and tuple(records[0]) == RESULT_COLUMNS and STATE1_COLUMN in columns:
+        raise DamagedCellError(
+            f"{path}: written before rfseek recorded the s = 1 time ({STATE1_COLUMN}) of a "
+            f"radius-rule episode; it is run again on resume"
+        )
+    if not records or tuple(records[0]) != columns:
         head = records[0] if records else []
         raise DamagedCellError(f"{path}: not a cell table (columns {head})")
     rows: list[dict[str, Any]] = []
     for line, record in enumerate(records[1:], start=2):
-        if len(record) != len(RESULT_COLUMNS):
+        if len(record) != len(columns):
             raise DamagedCellError(
-                f"{path}: line {line} has {len(record)} fields, expected {len(RESULT_COLUMNS)}"
+                f"{path}: line {line} has {len(record)} fields, expected {len(columns)}"
             )
         rows.append(
-            {
-                name: _field(path, line, name, t)
-                for name, t in zip(RESULT_COLUMNS, record, strict=True)
-            }
+            {name: _field(path, line, name, t) for name, t in zip(columns, record, strict=True)}
         )
     if [r["episode"] for r in rows] != list(range(episodes)):
         raise DamagedCellError(
@@ -278,6 +309,7 @@ class CellSummary:
         values = {
             f.name: int(row[f.name]) if f.name in _INT_FIELDS else float(row[f.name])
             for f in fields(Summary)
+            if f.name in row  # the s = 1 fields: radius-rule sweeps only (else NaN)
         }
         return cls(
             cell_id=row["cell_id"],
@@ -297,7 +329,7 @@ def read_summary(root: str | os.PathLike[str]) -> list[CellSummary]:
         raise ConfigError(f"{path}: no summary; run the sweep first (rfseek sweep ... --out)")
     with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
-        if tuple(reader.fieldnames or ()) != SUMMARY_COLUMNS:
+        if tuple(reader.fieldnames or ()) not in (SUMMARY_COLUMNS, RADIUS_SUMMARY_COLUMNS):
             raise ConfigError(f"{path}: not a sweep summary (columns {reader.fieldnames})")
         return [CellSummary.from_row(r) for r in reader]
 
@@ -602,7 +634,7 @@ class SweepStore:
         hit = self._parsed.get(cell_id)
         if hit is not None and hit[0] == key:
             return hit[1]
-        rows = parse_cell_file(path, self.config.episodes)
+        rows = parse_cell_file(path, self.config.episodes, cell_columns(self.config))
         self._parsed[cell_id] = (key, rows)
         return rows
 
@@ -636,7 +668,8 @@ class SweepStore:
             raise ValueError(
                 f"cell {cell.cell_id}: {len(rows)} rows, expected {self.config.episodes}"
             )
-        atomic_write_text(self.cell_path(cell.cell_id), _csv_text(RESULT_COLUMNS, rows))
+        text = _csv_text(cell_columns(self.config), rows)
+        atomic_write_text(self.cell_path(cell.cell_id), text)
 
     def read_cell(self, cell: Cell) -> BatchResult:
         """A stored cell's rows as a ``BatchResult``; a damaged table is refused, named."""
@@ -666,7 +699,8 @@ class SweepStore:
         done = self.completed()
         rows = [self.cell_summary(c) for c in cells if c.cell_id in done]
         atomic_write_text(
-            self.root / SUMMARY_FILE, _csv_text(SUMMARY_COLUMNS, [r.as_row() for r in rows])
+            self.root / SUMMARY_FILE,
+            _csv_text(summary_columns(self.config), [r.as_row() for r in rows]),
         )
         return rows
 
