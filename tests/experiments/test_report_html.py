@@ -212,3 +212,72 @@ def test_report_templates_ship_with_the_package() -> None:
         assert (templates / name).is_file(), name
     css = (templates / "report.css").read_text(encoding="utf-8")
     assert ".v-holds" in css and "url(" not in css and "@import" not in css
+
+
+class _Text(HTMLParser):
+    """The text of a page as a browser shows it (no style), whitespace collapsed."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.parts: list[str] = []
+        self._skip = 0
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        self._skip += tag in ("style", "script")
+
+    def handle_endtag(self, tag: str) -> None:
+        self._skip -= tag in ("style", "script")
+
+    def handle_data(self, data: str) -> None:
+        if not self._skip:
+            self.parts.append(data)
+
+    def text(self) -> str:
+        return re.sub(r"\s+", " ", "".join(self.parts))
+
+
+def _md_plain(text: str) -> str:
+    """A markdown line as its text: emphasis, strong and code marks dropped."""
+    text = re.sub(r"\*\*(.+?)\*\*", r"\1", text)
+    text = re.sub(r"(?<![\w*])\*(\S[^*]*?)\*(?![\w*])", r"\1", text)  # *assumed*, not T*
+    text = re.sub(r"`([^`]*)`", r"\1", text)
+    return re.sub(r"\s+", " ", text).strip()
+
+
+def _md_prose(md: str) -> list[str]:
+    """The prose of report.md: every paragraph and bullet (not headings, tables, file lists)."""
+    prose = []
+    for block in md.split("\n\n"):
+        for line in block.strip().splitlines():
+            if not line or line.startswith(("#", "|")) or line.endswith(":"):
+                continue
+            if line.startswith("- Fig. "):  # the figure list: its caption, after the files
+                _, _, line = line.partition("(and `.pdf`).")
+                if not line:
+                    continue
+            line = line.removeprefix("- ").removeprefix("How to read the numbers: ")
+            prose.append(_md_plain(line))
+    return prose
+
+
+@pytest.mark.parametrize("rule", ["state", "radius"])
+def test_report_prose_of_the_markdown_is_in_the_page(
+    tmp_path: Path, folders: dict[str, Path], rule: str
+) -> None:
+    folder = folders["reproduce"]
+    if rule == "radius":
+        folder = tmp_path / "radius"
+        config = tiny_config(episodes=2, episode={"t_max_s": 300.0, "success": "radius"})
+        reproduce(config, folder)
+        write_report_html(folder)
+    md = (folder / "report.md").read_text(encoding="utf-8")
+    parser = _Text()
+    parser.feed((folder / HTML_FILE).read_text(encoding="utf-8"))
+    page = parser.text()
+    prose = _md_prose(md)
+    assert len(prose) >= 10 + 4 * (rule == "radius")  # lede, manifest, reading, claims ...
+    assert any(p.startswith("The time of a cell is the censored median") for p in prose)
+    assert any("Received signal strength along a straight flight" in p for p in prose)
+    assert ("The paper's event, P̄ above −40 dBm (s = 1)" in md) == (rule == "radius")
+    missing = [p for p in prose if p not in page]
+    assert not missing, missing

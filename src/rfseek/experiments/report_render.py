@@ -1,6 +1,7 @@
 """``report.md`` and ``report.html`` from a ``ReportView``, through the package's templates.
 
-The templates (``templates/report.md.j2``, ``templates/report.html.j2``) and the page's
+The templates (``templates/report.md.j2``, ``templates/report.html.j2``, both importing their
+prose from ``templates/_prose.j2``) and the page's
 stylesheet (``templates/report.css``, inlined into the page) ship with the package. The HTML is
 autoescaped; the settings' sources carry inline markdown (``*assumed*``), rendered by
 markdown-it-py with raw HTML off.
@@ -24,8 +25,14 @@ _TEMPLATES = "templates"
 
 
 def _paragraph(text: str) -> str:
-    """A paragraph written over several template lines as one line (single spaces)."""
-    return " ".join(line.strip() for line in text.strip().splitlines())
+    """A paragraph written over several template lines as one line (single spaces).
+
+    Markup stays Markup: the HTML prose (``_prose.j2``) is escaped once, when rendered.
+    """
+    from markupsafe import Markup
+
+    joined = " ".join(line.strip() for line in text.strip().splitlines())
+    return Markup(joined) if isinstance(text, Markup) else joined
 
 
 @cache

@@ -48,6 +48,7 @@ __all__ = [
     "cell_note",
     "fig4_targets",
     "ratio_text",
+    "state1_text",
     "sweep_note",
     "sweep_targets",
     "time_text",
@@ -83,6 +84,13 @@ def ratio_text(time_s: float, oracle_s: float) -> str:
 
 def _pct(x: float) -> str:
     return "—" if math.isnan(x) else f"{x:.0%}"
+
+
+def state1_text(rate: float, median_s: float) -> str:
+    """The share of episodes that reached s = 1, with the median first time [s] among them."""
+    if math.isnan(rate):
+        return "—"
+    return f"{rate:.0%} ({time_text(median_s)})" if rate > 0 else f"{rate:.0%}"
 
 
 def sweep_note(row: CellSummary) -> str:
@@ -174,6 +182,7 @@ class CellRow:
     mean_high: str
     oracle: str
     ratio: str
+    state1: str  # the paper's s = 1 event under the radius rule: "62 % (340)", or "—"
     note: str
     low_success: bool
 
@@ -234,9 +243,12 @@ class ReportView:
     seed: int
     map_name: str
     t_max: str  # [s]
+    radius_rule: bool  # success within r_v; the paper's s = 1 event is reported beside it
+    success_radius: str  # r_v [m]
     pathloss: str
     domain: str
     generator: str
+    fig2_channel: str  # the channel Fig. 2 flies, in words
     manifest: str
     aisle_width: str  # [m]
     lattice_step: str  # [m]
@@ -278,6 +290,7 @@ def _rows(rows: Sequence[CellSummary], note: Callable[[CellSummary], str]) -> tu
                 mean_high=time_text(s.mean_time_ci_high_s),
                 oracle=f"{s.oracle_time_s:.0f}",
                 ratio=ratio_text(s.median_time_s, s.oracle_time_s),
+                state1=state1_text(s.state1_rate, s.median_state1_time_s),
                 note=note(r),
                 low_success=s.success_rate < LOW_SUCCESS,
             )
@@ -318,6 +331,12 @@ def _figure(
         image=_image(png),
         table=table,
     )
+
+
+def fig2_channel_text(config: SweepConfig) -> str:
+    """The channel of Fig. 2 in words, for its caption."""
+    c = config.channel
+    return f"{c.pathloss} path loss, {c.domain} {c.generator} Rayleigh fading"
 
 
 def _verdict_class(verdict: str) -> str:
@@ -383,9 +402,12 @@ def build_view(
         seed=config.seed,
         map_name=config.map.name,
         t_max=f"{config.episode.t_max_s:g}",
+        radius_rule=config.episode.success == "radius",
+        success_radius=f"{config.episode.success_radius_m:g}",
         pathloss=config.channel.pathloss,
         domain=config.channel.domain,
         generator=config.channel.generator,
+        fig2_channel=fig2_channel_text(config),
         manifest=manifest_line(folder),
         aisle_width=f"{AISLE_WIDTH_M:g}",
         lattice_step=f"{LATTICE_STEP_M:g}",
