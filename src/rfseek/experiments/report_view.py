@@ -249,6 +249,7 @@ class ReportView:
     domain: str
     generator: str
     fig2_channel: str  # the channel Fig. 2 flies, in words
+    fig2_on_floor: bool  # Fig. 2 flies the floor's site (walls, shadowing), not distance alone
     manifest: str
     aisle_width: str  # [m]
     lattice_step: str  # [m]
@@ -333,9 +334,22 @@ def _figure(
     )
 
 
-def fig2_channel_text(config: SweepConfig) -> str:
+def fig2_on_floor(config: SweepConfig) -> bool:
+    """Whether a reproduction's Fig. 2 flies the floor's site (``traces.floor_flight_traces``)."""
+    from .config_schema import _load_plan
+    from .traces import floor_has_site
+
+    return floor_has_site(_load_plan(config.map), config.channel.build())
+
+
+def fig2_channel_text(config: SweepConfig, on_floor: bool) -> str:
     """The channel of Fig. 2 in words, for its caption."""
     c = config.channel
+    if on_floor:
+        return (
+            f"{c.pathloss} path loss on {config.map.name} with its walls, one shadowing "
+            f"realisation and LOS/NLOS fading"
+        )
     return f"{c.pathloss} path loss, {c.domain} {c.generator} Rayleigh fading"
 
 
@@ -393,6 +407,7 @@ def build_view(
         )
         for v in (HOLDS, DOES_NOT_HOLD, UNDECIDED)
     )
+    on_floor = reproduction and fig2_on_floor(config)
     return ReportView(
         reproduction=reproduction,
         name=config.name,
@@ -407,7 +422,8 @@ def build_view(
         pathloss=config.channel.pathloss,
         domain=config.channel.domain,
         generator=config.channel.generator,
-        fig2_channel=fig2_channel_text(config),
+        fig2_channel=fig2_channel_text(config, on_floor),
+        fig2_on_floor=on_floor,
         manifest=manifest_line(folder),
         aisle_width=f"{AISLE_WIDTH_M:g}",
         lattice_step=f"{LATTICE_STEP_M:g}",

@@ -47,7 +47,7 @@ from .report_view import (
 )
 from .store import CONFIG_FILE, MANIFEST_FILE, CellSummary, atomic_write_text, read_summary
 from .sweep import SweepMonitor, run_sweep
-from .traces import straight_flight_traces
+from .traces import floor_flight_traces, floor_has_site, straight_flight_traces
 
 __all__ = [  # the report's pieces are re-exported from provenance and report_view
     "FIG2_DURATION_S",
@@ -160,16 +160,30 @@ def _fig2(config: SweepConfig, path: Path) -> list[Path]:
     from rfseek.plots.rss import rss_trace_figure
     from rfseek.plots.style import save_figure
 
+    from .config_schema import _load_plan
+
     channel = config.channel.build()
-    panels = straight_flight_traces(
-        channel, config.speeds_mps, seed=config.seed, start_distance_m=FIG2_START_DISTANCE_M,
-        n_samples=max(1, round(FIG2_DURATION_S * channel.sample_rate_hz)),
-    )  # fmt: skip
-    title = (
-        f"Fig. 2 — RSS along a straight flight toward the source from "
-        f"{FIG2_START_DISTANCE_M:g} m ({config.channel.pathloss}, {config.channel.domain} "
-        f"{config.channel.generator} fading)"
-    )
+    plan = _load_plan(config.map)
+    n_samples = max(1, round(FIG2_DURATION_S * channel.sample_rate_hz))
+    if floor_has_site(plan, channel):  # the preset's building: its walls, shadowing, LOS mixture
+        panels = floor_flight_traces(
+            plan, channel, config.speeds_mps, seed=config.seed,
+            start_distance_m=FIG2_START_DISTANCE_M, n_samples=n_samples,
+        )  # fmt: skip
+        title = (
+            f"Fig. 2 — RSS along a straight line toward the source on {plan.name} from "
+            f"{FIG2_START_DISTANCE_M:g} m ({config.channel.pathloss}, walls, shadowing)"
+        )
+    else:
+        panels = straight_flight_traces(
+            channel, config.speeds_mps, seed=config.seed,
+            start_distance_m=FIG2_START_DISTANCE_M, n_samples=n_samples,
+        )  # fmt: skip
+        title = (
+            f"Fig. 2 — RSS along a straight flight toward the source from "
+            f"{FIG2_START_DISTANCE_M:g} m ({config.channel.pathloss}, {config.channel.domain} "
+            f"{config.channel.generator} fading)"
+        )
     fig = rss_trace_figure(panels, p_tx_dbm=config.channel.p_tx_dbm, title=title)
     return save_figure(fig, path, pdf=True)
 

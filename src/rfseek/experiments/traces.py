@@ -1,14 +1,26 @@
 """RSS traces of straight flights toward the source, one per speed (the paper's Fig. 2).
 
-Geometry: the source stands at the origin; the UAV starts ``start_distance_m`` west of it, at
-(−D, 0), and flies east, straight toward it, for ``n_samples`` samples at the channel's sample
-rate. Each speed gets its own fading realisation and noise, drawn from one child of
-``numpy.random.SeedSequence(seed).spawn(n_speeds)``. Used by ``rfseek rss-trace`` and by
+Geometry without a building (the paper's distance-only channel): the source stands at the
+origin; the UAV starts ``start_distance_m`` west of it, at (−D, 0), and flies east, straight
+toward it, for ``n_samples`` samples at the channel's sample rate.
+
+On a floor whose channel has a site (walls, shadowing, LOS/NLOS fading: docs/model.md §9),
+``floor_flight_traces`` flies the preset's own channel on its own floor: the source is the
+plan's, the line the one from the plan's start toward it, begun ``start_distance_m`` from the
+source (or at the start, if that is nearer). The line goes straight through walls — it is a
+radio probe, not a flight plan — so the trace shows what the sensor sees across them, and
+each sample says whether it lies in a wall cell (the figure marks each wall the line
+passes). The samples come from the engine's own sensor (``sense_window``, the epoch
+kernel's) with the site's fields and one shadowing realisation.
+
+Each speed gets its own fading realisation (and shadowing, and noise), drawn from one child
+of ``numpy.random.SeedSequence(seed).spawn(n_speeds)``. Used by ``rfseek rss-trace`` and by
 ``rfseek reproduce``'s Fig. 2.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -17,10 +29,11 @@ import numpy as np
 if TYPE_CHECKING:
     from rfseek.plots.rss import SpeedTrace
     from rfseek.radio import Channel
+    from rfseek.world import FloorPlan
 
-__all__ = ["SOURCE_M", "straight_flight_traces"]
+__all__ = ["SOURCE_M", "floor_flight_traces", "straight_flight_traces"]
 
-SOURCE_M = (0.0, 0.0)  # [m] the source of every trace
+SOURCE_M = (0.0, 0.0)  # [m] the source of every trace without a floor
 
 
 def straight_flight_traces(
@@ -46,4 +59,94 @@ def straight_flight_traces(
             speed_mps=v, source_m=SOURCE_M, n_samples=n_samples,
         )  # fmt: skip
         panels.append(SpeedTrace(speed_mps=v, doppler_hz=fading.doppler_hz(v), trace=trace))
+    return panels
+
+
+def floor_has_site(plan: FloorPlan, channel: Channel) -> bool:
+    """Whether ``channel`` adds anything on ``plan`` beyond the distance path loss."""
+    from rfseek.engine.site import build_site
+
+    return build_site(plan, channel).active
+
+
+def floor_flight_traces(
+    plan: FloorPlan,
+    channel: Channel,
+    speeds_mps: Sequence[float],
+    *,
+    seed: int,
+    start_distance_m: float,
+    n_samples: int,
+) -> list[SpeedTrace]:
+    """One trace per speed [m/s] on ``plan`` with ``channel``'s site (see the module doc).
+
+    Per speed, from its child stream: the fading table (the site's, with the model's LOS
+    K-factor), then the shadowing realisation, then any per-sample draws of the sensor.
+    """
+    from rfseek.engine.site import build_site
+    from rfseek.plots.rss import SpeedTrace
+    from rfseek.radio.pathloss import pathloss_db_from_d2
+    from rfseek.radio.sensing import LineTrace
+    from rfseek.radio.sensing_kernels import sense_window
+    from rfseek.radio.site import site_sample
+
+    site_fields = build_site(plan, channel)
+    sx, sy = plan.source_m
+    dx, dy = sx - plan.start_m[0], sy - plan.start_m[1]
+    span_m = math.hypot(dx, dy)
+    ux, uy = (dx / span_m, dy / span_m) if span_m > 0 else (1.0, 0.0)
+    d0 = min(float(start_distance_m), span_m)
+    x_start, y_start = sx - d0 * ux, sy - d0 * uy
+    walls = plan.walls  # (ny, nx) True = wall, of any material
+    ny, nx = walls.shape
+    fading = site_fields.fading
+    dt_s = 1.0 / channel.sample_rate_hz
+    window_s = n_samples * dt_s
+    panels: list[SpeedTrace] = []
+    children = np.random.SeedSequence(seed).spawn(len(speeds_mps))
+    for v, child in zip(speeds_mps, children, strict=True):
+        rng = np.random.default_rng(child)
+        table = fading.draw(rng).table
+        site = site_fields.episode_site(rng)
+        m = table.shape[1]
+        re, im, rot_re, rot_im = (np.empty(m) for _ in range(4))
+        rss = np.empty(n_samples)
+        step_m = float(v) * (window_s / n_samples)  # the sensor's own step (sense_window)
+        # Start one step early at t = −dt: the sensor's samples i = 1..n fall at j = i − 1.
+        sense_window(
+            site_fields.lines, channel.p_tx_dbm, fading.generator_code, fading.iid_sigma,
+            fading.domain == "temporal", table, rng, site, re, im, rot_re, rot_im, sx, sy,
+            x_start - step_m * ux, y_start - step_m * uy, -dt_s, ux, uy, step_m * n_samples,
+            float(v), window_s, n_samples, False, rss,
+        )  # fmt: skip
+        index = np.arange(n_samples, dtype=np.int64)
+        along = step_m * index
+        x, y = x_start + along * ux, y_start + along * uy
+        mean_loss = np.empty(n_samples)
+        in_wall = np.empty(n_samples, dtype=np.bool_)
+        for j in range(n_samples):
+            gain = 0.0
+            if site is not None:
+                gain, _ = site_sample(
+                    site.loss_db, site.los, site.cell_m, site.field_db, site.shadow_db,
+                    site.field_origin_m, site.field_cell_m, site.shadow_rho, x[j], y[j],
+                )  # fmt: skip
+            d2 = (x[j] - sx) ** 2 + (y[j] - sy) ** 2
+            mean_loss[j] = pathloss_db_from_d2(site_fields.lines, d2) - gain
+            ix = min(max(int(x[j] / plan.cell_m), 0), nx - 1)
+            iy = min(max(int(y[j] / plan.cell_m), 0), ny - 1)
+            in_wall[j] = walls[iy, ix]  # the sub-cell rule of the site's cell fields
+        trace = LineTrace(
+            sample_index=index,
+            times_s=index * dt_s,
+            x_m=x,
+            y_m=y,
+            distance_m=np.hypot(x - sx, y - sy),
+            pathloss_db=mean_loss,
+            fading_db=rss - (channel.p_tx_dbm - mean_loss),
+            rss_dbm=rss,
+        )
+        panels.append(
+            SpeedTrace(speed_mps=v, doppler_hz=fading.doppler_hz(v), trace=trace, in_wall=in_wall)
+        )
     return panels

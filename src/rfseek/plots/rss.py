@@ -6,7 +6,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from matplotlib import patheffects
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from rfseek.plots.style import FONT_SIZE_PT, new_figure, style_axes
@@ -17,6 +19,7 @@ __all__ = ["SpeedTrace", "rss_trace_figure"]
 RSS_COLOR = "#1f5fa8"
 PATHLOSS_COLOR = "#222222"
 FADE_COLOR = "#c0392b"
+WALL_COLOR = "#8e5a2b"
 
 
 @dataclass(frozen=True)
@@ -26,6 +29,8 @@ class SpeedTrace:
     speed_mps: float
     doppler_hz: float
     trace: LineTrace
+    # (n,) True where the sample lies in a wall cell (a trace on a floor); None without a floor.
+    in_wall: npt.NDArray[np.bool_] | None = None
 
 
 def rss_trace_figure(
@@ -45,6 +50,7 @@ def rss_trace_figure(
     for ax, panel in zip(axes, panels, strict=True):
         tr = panel.trace
         ax.plot(tr.times_s, tr.rss_dbm, color=RSS_COLOR, lw=0.7, label="RSS")
+        on_site = panel.in_wall is not None
         ax.plot(
             tr.times_s,
             p_tx_dbm - tr.pathloss_db,
@@ -52,8 +58,12 @@ def rss_trace_figure(
             lw=1.3,
             ls="--",
             path_effects=[patheffects.withStroke(linewidth=2.8, foreground="white")],
-            label="P_tx − PL(d) (no fading)",
+            label="mean: P_tx − PL(d), walls, shadowing (no fading)"
+            if on_site
+            else "P_tx − PL(d) (no fading)",
         )
+        if panel.in_wall is not None:
+            _mark_walls(ax, tr.times_s, panel.in_wall)
         k = int(np.argmin(tr.fading_db))
         ax.plot(
             tr.times_s[k],
@@ -86,6 +96,11 @@ def rss_trace_figure(
         ax.set_axisbelow(True)
         style_axes(ax)
     handles, labels = axes[0].get_legend_handles_labels()
+    for ax in axes[1:]:  # a label only some panels have (the walls crossed)
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=FONT_SIZE_PT)
     axes[-1].set_xlabel("time [s]")
     style_axes(axes[-1])
@@ -97,3 +112,13 @@ def rss_trace_figure(
     if title:
         fig.suptitle(title, fontsize=FONT_SIZE_PT + 1.5)
     return fig
+
+
+def _mark_walls(ax: Axes, times_s: npt.NDArray[np.float64], in_wall: npt.NDArray[np.bool_]) -> None:
+    """A vertical line where the line enters a wall (the first sample of each run in a wall)."""
+    entries = np.flatnonzero(in_wall & ~np.concatenate([[False], in_wall[:-1]]))
+    for n, k in enumerate(entries):
+        ax.axvline(
+            float(times_s[k]), color=WALL_COLOR, lw=0.9, ls=":",
+            label="wall crossed" if n == 0 else None,
+        )  # fmt: skip
