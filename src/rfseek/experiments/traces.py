@@ -120,7 +120,7 @@ def floor_flight_traces(
             float(v), window_s, n_samples, False, rss,
         )  # fmt: skip
         index = np.arange(n_samples, dtype=np.int64)
-        along = step_m * index
+        along = step_m * index.astype(np.float64)  # [m]
         x, y = x_start + along * ux, y_start + along * uy
         mean_loss = np.empty(n_samples)
         in_wall = np.empty(n_samples, dtype=np.bool_)
@@ -138,7 +138,7 @@ def floor_flight_traces(
             in_wall[j] = walls[iy, ix]  # the sub-cell rule of the site's cell fields
         trace = LineTrace(
             sample_index=index,
-            times_s=index * dt_s,
+            times_s=index.astype(np.float64) * dt_s,
             x_m=x,
             y_m=y,
             distance_m=np.hypot(x - sx, y - sy),
