@@ -6,6 +6,10 @@ time, the mean over successful episodes (Student-t 95 % interval, conditional on
 and the median over all episodes with truncated ones ranked last (exact under censoring at a
 fixed T_max), with a distribution-free order-statistic 95 % interval; a median or bound that
 falls among censored episodes is reported as infinite (read: "> T_max").
+
+Under the radius rule the paper's event (P̄ above −40 dBm, s = 1) is reported beside the
+success: the share of episodes that reached s = 1 before they ended, and the median of their
+first s = 1 times (``STATE1_FIELDS``, NaN under the paper's rule, where s = 1 is the success).
 """
 
 from __future__ import annotations
@@ -18,8 +22,6 @@ import numpy.typing as npt
 from scipy import stats
 
 from .batch import BatchResult
-
-Z95 = 1.959963984540054
 
 
 @dataclass(frozen=True)
@@ -42,21 +44,29 @@ class Summary:
     median_ratio: float
     mean_metres_flown: float
     mean_redraws: float
+    # The paper's s = 1 event under the radius rule (NaN under the state rule): the last
+    # columns of summary.csv, written only for radius-rule sweeps.
+    state1_rate: float = math.nan  # share of episodes that reached s = 1 before they ended
+    median_state1_time_s: float = math.nan  # median first s = 1 time of those [s]
 
     def as_dict(self) -> dict[str, float | int]:
         """Field name → value."""
         return asdict(self)
 
 
+STATE1_FIELDS = ("state1_rate", "median_state1_time_s")
+
+
 def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a binomial proportion."""
+    """Wilson score 95 % interval of a binomial proportion (``scipy.stats.binomtest``).
+
+    Clipped to [0, 1] (scipy already returns exactly 0 at k = 0 and 1 at k = n); NaN bounds
+    for no trials.
+    """
     if n == 0:
         return (math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + Z95**2 / n
-    centre = (p + Z95**2 / (2 * n)) / denom
-    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = stats.binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
+    return (max(0.0, float(ci.low)), min(1.0, float(ci.high)))
 
 
 def mean_interval(values: npt.NDArray[np.float64]) -> tuple[float, float, float]:
@@ -95,6 +105,11 @@ def summarize(result: BatchResult) -> Summary:
     censored = np.where(ok, result.time_s, math.inf)
     med, medlo, medhi = censored_median(censored)
     ratios = result.time_s[ok] / result.oracle_time_s
+    state1_rate = median_state1 = math.nan
+    if result.state1_time_s is not None and result.n:
+        reached = result.state1_time_s[~np.isnan(result.state1_time_s)]
+        state1_rate = reached.shape[0] / result.n
+        median_state1 = float(np.median(reached)) if reached.shape[0] else math.nan
     return Summary(
         n=result.n,
         successes=k,
@@ -112,4 +127,6 @@ def summarize(result: BatchResult) -> Summary:
         median_ratio=float(np.median(ratios)) if k else math.nan,
         mean_metres_flown=float(result.metres_flown.mean()) if result.n else math.nan,
         mean_redraws=float(result.redraws.mean()) if result.n else math.nan,
+        state1_rate=state1_rate,
+        median_state1_time_s=median_state1,
     )
