@@ -106,6 +106,9 @@ def setting_rows(config: SweepConfig) -> list[SettingRow]:
             continue
         source = PROVENANCE.get(key, "rfseek default")
         differs = None if paper.get(key) == value else _value(paper.get(key))
+        if differs is not None and source.startswith("paper"):
+            # The provenance names the paper's value; this preset chose another.
+            source = "this preset's choice (the paper's value beside it)"
         rows.append(SettingRow(key, _value(value), source, differs))
     return rows
 
