@@ -68,14 +68,18 @@ _NOT_OPTIONS = {
 _FLAGS = {
     "map.name": ("--map", "map_name"),
     "map.start_m": ("--start", "start"),
-    "map.source_m": ("--source", "source"),
+    "map.source_m": ("--source-m", "source"),
     "navigator.name": ("--agent", "agent"),
 }
+# Older spellings a flag still answers to.
+_ALIASES = {"map.source_m": ("--source",)}
 _HELP = {
     "map.name": "Built-in map name or a .txt/.png file.",
     "map.cell_m": "Cell size [m]: overrides a .txt header; metres per pixel of an image.",
     "map.start_m": "Image maps: start 'x,y' [m] from the lower-left.",
-    "map.source_m": "Image maps: source 'x,y' [m] from the lower-left.",
+    "map.source_m": "Source 'x,y' [m] from the lower-left: moves a built-in map's or a text "
+    "grid's source (the oracle follows; refused outside the floor or in a wall); required "
+    "for an image map (also --source).",
     "navigator.name": f"Navigator: {', '.join(agent_names())}.",
 }
 # Shown first in --help, in this order; the rest follow in the schema's order.
@@ -93,6 +97,7 @@ class SchemaOption:
     default: Any
     help: str
     xy: bool = False  # a [x, y] pair typed as 'x,y'
+    aliases: tuple[str, ...] = ()  # older spellings of the flag
 
 
 def _plain(annotation: Any) -> tuple[Any, bool, list[str]]:
@@ -142,7 +147,9 @@ def _collect(model: type[BaseModel], prefix: str = "") -> list[SchemaOption]:
         text = _HELP.get(path) or _rule(info)
         if choices:
             text = f"{text}: {', '.join(choices)}." if text else f"{', '.join(choices)}."
-        options.append(SchemaOption(path, flag, param, python_type, default, text, xy))
+        options.append(
+            SchemaOption(path, flag, param, python_type, default, text, xy, _ALIASES.get(path, ()))
+        )
     return options
 
 
@@ -262,7 +269,7 @@ def episode_options(
                 raise TypeError(f"{fn.__name__}: option {opt.flag} declared twice")
             # A yes/no field gets its "--no-" twin (e.g. --los-fading / --no-los-fading).
             decl = f"{opt.flag}/--no-{opt.flag[2:]}" if opt.python_type is bool else opt.flag
-            option = typer.Option(decl, help=opt.help)
+            option = typer.Option(decl, *opt.aliases, help=opt.help)
             annotation = Annotated[opt.python_type, option]  # type: ignore[name-defined]
             generated.append(
                 inspect.Parameter(

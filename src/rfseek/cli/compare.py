@@ -89,7 +89,7 @@ def _typed(ctx: typer.Context, param: str) -> bool:
 
 
 @app.command("compare")
-@o.episode_options(CHANNEL_OPTIONS)
+@o.episode_options((*CHANNEL_OPTIONS, "map.source_m"))
 def compare_command(
     cfg: RunConfig,
     ctx: typer.Context,
@@ -163,6 +163,7 @@ def compare_command(
         maps=tuple(map_list), navigators=tuple(agent_list), speeds_mps=tuple(speeds),
         windows_s=tuple(windows), episodes=episodes, seed=seed, success=success,
         t_max_s=t_max_s, channel=channel,
+        source_m=None if cfg.map.source_m is None else (cfg.map.source_m[0], cfg.map.source_m[1]),
     )  # fmt: skip
     check_compare_folder(out, config, resume=resume)  # before the first cell runs
     console = Console()

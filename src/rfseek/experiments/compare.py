@@ -78,6 +78,7 @@ class CompareConfig:
     success: str = "state"
     t_max_s: float = 3600.0
     channel: dict[str, Any] = field(default_factory=dict)  # the [channel] table of a sweep
+    source_m: tuple[float, float] | None = None  # moves every map's source [m] (map.source_m)
 
     def __post_init__(self) -> None:
         for name in ("maps", "navigators", "speeds_mps", "windows_s"):
@@ -97,7 +98,8 @@ class CompareConfig:
                 "seed": self.seed,
                 "speeds_mps": list(self.speeds_mps),
                 "windows_s": list(self.windows_s),
-                "map": {"name": _map_path(map_name)},
+                "map": {"name": _map_path(map_name)}
+                | ({} if self.source_m is None else {"source_m": list(self.source_m)}),
                 "channel": dict(self.channel),
                 "episode": {"success": self.success, "t_max_s": self.t_max_s},
                 "navigators": [{"name": n} for n in self.navigators],
@@ -115,6 +117,10 @@ class CompareConfig:
         for key in ("maps", "navigators", "speeds_mps", "windows_s"):
             data[key] = list(data[key])
         data["maps"] = [_map_path(m) for m in self.maps]
+        if self.source_m is None:
+            del data["source_m"]  # a comparison stored before sources moved reads the same
+        else:
+            data["source_m"] = list(self.source_m)
         return data
 
 
@@ -253,7 +259,12 @@ def check_compare_folder(out: Path, config: CompareConfig, *, resume: bool) -> b
             )
         stored = _stored(out)
         now = config.as_dict()
-        diff = [f"  - {k}: {stored.get(k)!r} → {now[k]!r}" for k in now if stored.get(k) != now[k]]
+        keys = [*now, *(k for k in stored if k not in now)]
+        diff = [
+            f"  - {k}: {stored.get(k)!r} → {now.get(k)!r}"
+            for k in keys
+            if stored.get(k) != now.get(k)
+        ]
         if diff:
             lines = "\n".join(diff)
             raise ConfigError(

@@ -55,7 +55,10 @@ class MapConfig(_Record):
         None, min_length=2, max_length=2, description="UAV start [x, y] of an image map [m]"
     )
     source_m: list[float] | None = Field(
-        None, min_length=2, max_length=2, description="source [x, y] of an image map [m]"
+        None,
+        min_length=2,
+        max_length=2,
+        description="source [x, y] [m]: required for an image map, moves any other map's",
     )
 
     @field_validator("name")
@@ -354,6 +357,10 @@ def _load_plan(cfg: MapConfig) -> FloorPlan:
     try:
         return load_map(cfg.name, cfg.cell_m, start_m=start, source_m=source)  # type: ignore[arg-type]
     except RfseekError as exc:
+        if source is not None and f"source {source}" in str(exc):  # the moved source's fault
+            raise ConfigError(
+                f"map.source_m = {list(source)} (--source-m) on {cfg.name!r}: {exc}"
+            ) from exc
         raise ConfigError(f"map.name = {cfg.name!r}: {exc}") from exc
     except (OSError, ValueError) as exc:
         raise ConfigError(f"map.name = {cfg.name!r}: cannot read it ({exc})") from exc

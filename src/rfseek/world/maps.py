@@ -328,24 +328,22 @@ def load_map(
 
     ``cell_m`` [m]: for a text grid it overrides the ``; cell_m:`` header; for an image it is
     the metres per pixel (required), and ``start_m``/``source_m`` (x, y) [m] are required.
-    Built-in maps take none of these.
+    Built-in maps and text grids take ``source_m`` (moves their source; it must lie in a free
+    cell connected to the start), not ``start_m``; built-in maps no ``cell_m``.
     """
     text = os.fspath(name_or_path)
     if isinstance(name_or_path, str) and text in builtin_names():
-        if cell_m is not None or start_m is not None or source_m is not None:
+        if cell_m is not None or start_m is not None:
             raise ConfigError(
-                f"built-in map {text!r} has its own cell size, start and source; drop "
-                f"cell_m/start/source, or export it (rfseek map export) and edit the file"
+                f"built-in map {text!r} has its own cell size and start; drop cell_m/start, "
+                f"or export it (rfseek map export) and edit the file"
             )
-        return builtin_map(text)
+        return _with_source(builtin_map(text), source_m)
     path = Path(text)
     if path.suffix.lower() == ".txt":
-        if start_m is not None or source_m is not None:
-            raise ConfigError(
-                f"{path}: a text grid marks its start and source with 'S' and 'T'; drop "
-                f"start/source"
-            )
-        return load_text(path, cell_m)
+        if start_m is not None:
+            raise ConfigError(f"{path}: a text grid marks its start with 'S'; drop start")
+        return _with_source(load_text(path, cell_m), source_m)
     if path.is_file():
         if cell_m is None or start_m is None or source_m is None:
             raise MapError(
@@ -356,6 +354,13 @@ def load_map(
     if path.suffix or os.sep in text or (os.altsep and os.altsep in text):
         raise MapError(f"{path}: no such file; check the path")
     return builtin_map(text)  # raises ConfigError naming the built-ins
+
+
+def _with_source(plan: FloorPlan, source_m: tuple[float, float] | None) -> FloorPlan:
+    """``plan`` with its source moved to ``source_m`` [m] (checked as every plan's source)."""
+    if source_m is None:
+        return plan
+    return FloorPlan.from_materials(plan.name, plan.materials, plan.cell_m, plan.start_m, source_m)
 
 
 def _carve(width_m: float, height_m: float, cell_m: float, rects: Sequence[Rect]) -> np.ndarray:

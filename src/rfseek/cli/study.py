@@ -1,0 +1,138 @@
+"""``rfseek study robustness``: every navigator against shadowing, wall loss and source place.
+
+The face only: options → ``StudyConfig`` → ``rfseek.experiments.robustness.run_study`` (a
+grid of stored, resumable comparisons; the folder is described there) → one figure per
+navigator family and the printed table.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+
+from rfseek.experiments.robustness import DEFAULT_SOURCES, SIGMAS_DB, SOURCES, WALL_LOSSES_DB
+
+from ._app import app
+from .compare import parse_list
+from .sweep import _resume_hint
+
+__all__: list[str] = []
+
+study_app = typer.Typer(help="Studies: grids of stored comparisons (robustness).")
+app.add_typer(study_app, name="study")
+
+_SOURCES_HELP = "; ".join(f"{s.name} ({s.x_m:g}, {s.y_m:g}) m" for s in SOURCES.values())
+# bayes-robust(-nomap) cost about 6 and 20 s an episode per column: add them with --resume.
+_STUDY_AGENTS = (
+    "q-varying", "q-fixed", "single-state", "random-walk", "texplore", "texplore-table1",
+    "gradient", "bayes", "bayes-ptx", "bayes-nomap",
+)  # fmt: skip
+
+
+@study_app.command("robustness")
+def robustness_command(
+    out: Annotated[Path, typer.Option("--out", help="Study folder (created if needed).")],
+    agents: Annotated[
+        str,
+        typer.Option(
+            "--agents",
+            help="Comma-separated navigators to run (default: all but bayes-robust and "
+            "bayes-robust-nomap, the slow ones; add them with --resume).",
+        ),
+    ] = ",".join(_STUDY_AGENTS),
+    sources: Annotated[
+        str, typer.Option("--sources", help=f"Comma-separated source placements: {_SOURCES_HELP}.")
+    ] = ",".join(DEFAULT_SOURCES),
+    walls: Annotated[
+        str,
+        typer.Option(
+            "--walls",
+            help="Comma-separated wall losses: "
+            + ", ".join(f"{k} ({v:g} dB a wall)" for k, v in WALL_LOSSES_DB.items())
+            + ".",
+        ),
+    ] = ",".join(WALL_LOSSES_DB),
+    sigmas_db: Annotated[
+        str, typer.Option("--sigmas-db", help="Comma-separated shadowing σ [dB] (0 = none).")
+    ] = ",".join(f"{g:g}" for g in SIGMAS_DB),
+    episodes: Annotated[int, typer.Option("--episodes", help="Episodes per cell.")] = 10,
+    speed_mps: Annotated[float, typer.Option("--speed-mps", help="UAV speed v [m/s].")] = 2.0,
+    window_s: Annotated[float, typer.Option("--window-s", help="Averaging window T_S [s].")] = 1.0,
+    t_max_s: Annotated[
+        float, typer.Option("--t-max-s", help="Flight-time limit T_max [s].")
+    ] = 600.0,
+    seed: Annotated[int, typer.Option("--seed", help="Root seed (shared by all cells).")] = 0,
+    workers: Annotated[
+        int, typer.Option("--workers", help="Threads per cell (default 1: a shared machine).")
+    ] = 1,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Continue a study, or add navigators to it."),
+    ] = False,
+    redo: Annotated[
+        bool,
+        typer.Option(
+            "--redo", help="With --resume: drop the stored rows of --agents and run them again."
+        ),
+    ] = False,
+) -> None:
+    """Robustness study: median time / oracle and success vs σ, wall loss and source place."""
+    from rfseek.errors import ConfigError
+    from rfseek.experiments.robustness import (
+        FAMILIES,
+        StudyConfig,
+        check_study_folder,
+        family_of,
+        run_study,
+    )
+    from rfseek.plots.robustness import robustness_figure
+    from rfseek.plots.style import save_figure
+
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    sigma_list = [t.strip() for t in sigmas_db.split(",") if t.strip()]
+    try:
+        sigmas = tuple(float(t) for t in sigma_list)
+    except ValueError:
+        raise ConfigError(f"--sigmas-db: {sigmas_db!r} is not a list of numbers") from None
+    config = StudyConfig(
+        sources=tuple(parse_list("--sources", sources, number=False)),
+        walls=tuple(parse_list("--walls", walls, number=False)),
+        sigmas_db=sigmas, episodes=episodes, speed_mps=speed_mps, window_s=window_s,
+        t_max_s=t_max_s, seed=seed,
+    )  # fmt: skip
+    agent_list = parse_list("--agents", agents, number=False)
+    check_study_folder(out, config, resume=resume)
+    console = Console()
+    try:
+        outcome = run_study(
+            config, agent_list, out, resume=resume, redo=redo, workers=workers,
+            on_progress=lambda line: console.print(escape(line)),
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        console.print(
+            "[bold yellow]interrupted:[/] the finished cells are kept; resume with:\n  "
+            + escape(_resume_hint(sys.argv[1:], True))
+        )
+        raise
+    written: list[Path] = []
+    for family in dict.fromkeys(family_of(r.agent) for r in outcome.rows):
+        rows = [r for r in outcome.rows if family_of(r.agent) == family]
+        present = {r.agent for r in rows}
+        names = ", ".join(a for a in FAMILIES.get(family, (family,)) if a in present)
+        written += save_figure(
+            robustness_figure(rows, title=f"robustness: {names}"),
+            out / f"robustness-{family}.png",
+        )
+    typer.echo((out / "robustness.md").read_text(encoding="utf-8"))
+    console.print(
+        f"{outcome.ran} comparisons run, {outcome.skipped} already stored; written: "
+        + ", ".join(
+            escape(str(p)) for p in [out / "robustness.csv", out / "robustness.md", *written]
+        )
+    )
