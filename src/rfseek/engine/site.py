@@ -10,6 +10,12 @@ Per floor cell: ``loss_db`` = the model's loss at the cell centre minus its LOS 
 NLOS formula), ``los`` = no wall crossed. The shadowing has one unit field per condition
 (LOS, NLOS, each with its d_corr) on a node grid over the floor; a node takes the condition
 of the floor cell that holds it, and its value is σ_cond · u_cond there.
+
+With ``los_rule = "probability"`` (38.901 InH only) the LOS condition is not the map's: each
+episode draws it first (``LosDraw``), from its generator, before its shadowing — a unit
+Gaussian field on a 1 m node grid with correlation exp(−Δ/10 m), u = Φ(g) at the node
+nearest each cell centre, LOS where u < Pr_LOS(d_2D) (Table 7.4.2-1, mixed office; §7.6.3.3
+spatial consistency) — and the cell's loss, fading and shadowing condition follow it.
 """
 
 from __future__ import annotations
@@ -23,8 +29,14 @@ import numpy.typing as npt
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel, Fading
 from rfseek.radio.building import DEFAULT_CORR_M
-from rfseek.radio.propagation import WALL_MATERIALS, indoor_model
-from rfseek.radio.shadowing import Shadowing, draw_shadowing
+from rfseek.radio.propagation import (
+    LOS_STATE_CORR_M,
+    WALL_MATERIALS,
+    indoor_model,
+    inh_los_probability,
+    los_from_gaussian,
+)
+from rfseek.radio.shadowing import Shadowing, draw_shadowing, unit_fields
 from rfseek.radio.site import NO_GRID, NO_MASK, NO_RHO, ORIGIN, Site
 from rfseek.world import FloorPlan
 from rfseek.world.crossings import crossing_field
@@ -33,10 +45,45 @@ from rfseek.world.materials import DEFAULT_LOSS_DB
 ZERO_LINES = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0])  # PL = 0 dB: a radio map holds the gain
 ZERO_LINES.setflags(write=False)
 
-__all__ = ["Coverage", "SiteFields", "build_site", "coverage", "wall_losses_db"]
+__all__ = ["Coverage", "LosDraw", "SiteFields", "build_site", "coverage", "wall_losses_db"]
 
 # The standards that give their own per-wall losses for light and heavy walls; every other
 # loss default is world.materials.DEFAULT_LOSS_DB (COST 231 MWM; 3GPP 38.901 Table 7.4.3-1).
+
+
+@dataclass(frozen=True)
+class LosDraw:
+    """The LOS condition drawn per episode (``los_rule = "probability"``, docs/model.md §9.2).
+
+    Attributes:
+        loss_los_db, loss_nlos_db: (ny, nx) excess loss per floor cell if LOS / if NLOS [dB].
+        distance_m: (ny, nx) d_2D from the source to the cell centre [m].
+        node_iy, node_ix: (ny,), (nx,) the node of the LOS field nearest each cell centre.
+        field_ny, field_nx: the LOS field's node grid; field_cell_m its spacing [m].
+        corr_m: the field's correlation distance [m] (38.901 Table 7.6.3.1-2, InH).
+    """
+
+    loss_los_db: npt.NDArray[np.float64]
+    loss_nlos_db: npt.NDArray[np.float64]
+    distance_m: npt.NDArray[np.float64]
+    node_iy: npt.NDArray[np.int64]
+    node_ix: npt.NDArray[np.int64]
+    field_ny: int
+    field_nx: int
+    field_cell_m: float = 1.0
+    corr_m: float = LOS_STATE_CORR_M
+
+    def draw(self, rng: np.random.Generator) -> npt.NDArray[np.bool_]:
+        """One episode's LOS per floor cell (one correlated Gaussian field from ``rng``)."""
+        g = unit_fields(self.field_ny, self.field_nx, self.field_cell_m, self.corr_m, rng)[0]
+        return np.ascontiguousarray(
+            los_from_gaussian(self.distance_m, g[np.ix_(self.node_iy, self.node_ix)])
+        )
+
+    @property
+    def p_los(self) -> npt.NDArray[np.float64]:
+        """(ny, nx) Pr_LOS(d_2D) of each cell centre (38.901 Table 7.4.2-1, mixed office)."""
+        return inh_los_probability(self.distance_m)
 
 
 @dataclass(frozen=True)
@@ -75,6 +122,7 @@ class SiteFields:
     height_m: float = 0.0
     lines: npt.NDArray[np.float64] = field(default_factory=lambda: ZERO_LINES)
     cell_m: float = 1.0  # the floor plan's cell side [m] (the cell fields' grid)
+    los_draw: LosDraw | None = None  # los_rule = "probability": LOS drawn per episode
 
     @property
     def active(self) -> bool:
@@ -87,11 +135,35 @@ class SiteFields:
         """The kernel's site for one episode (its shadowing drawn from ``rng``), or None."""
         if not self.active:
             return None
+        if self.los_draw is not None:
+            return self.with_los(self.los_draw.draw(rng)).episode_site(rng)
         return Site(
             True, self.loss_db, self.los, self.cell_m, float(self.k_plus_1), self.field_db,
             self.draw_shadow(rng), self.field_origin_m, float(self.field_cell_m),
             self.shadow_rho,
         )  # fmt: skip
+
+    def with_los(self, los: npt.NDArray[np.bool_]) -> SiteFields:
+        """These fields with the LOS condition ``los`` per floor cell (``los_rule =
+        "probability"``): the loss of each cell's condition, its shadowing nodes' condition."""
+        d = self.los_draw
+        assert d is not None
+        los = np.asarray(los, dtype=np.bool_)
+        loss_db = np.ascontiguousarray(np.where(los, d.loss_los_db, d.loss_nlos_db))
+        node_los = self.node_los
+        if self.shadowing is not None:
+            node_los = np.ascontiguousarray(los[np.ix_(self._node_iy, self._node_ix)])
+        return replace(self, los_draw=None, loss_db=loss_db, los=los, node_los=node_los)
+
+    @property
+    def _node_iy(self) -> npt.NDArray[np.int64]:
+        h, n = self.field_cell_m, self.node_los.shape[0]
+        return _node_index(n, h, self.cell_m, self.los.shape[0])
+
+    @property
+    def _node_ix(self) -> npt.NDArray[np.int64]:
+        h, n = self.field_cell_m, self.node_los.shape[1]
+        return _node_index(n, h, self.cell_m, self.los.shape[1])
 
     def draw_shadow(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """One episode's shadowing field on the node grid [dB], or (0, 0) for none."""
@@ -119,13 +191,48 @@ def wall_losses_db(channel: Channel) -> dict[str, float]:
     }
 
 
+def _node_index(n_nodes: int, node_m: float, cell_m: float, n_cells: int) -> npt.NDArray[np.int64]:
+    """The floor cell holding each shadowing node (node k at k·node_m) [index]."""
+    return np.minimum((np.arange(n_nodes) * node_m / cell_m).astype(np.int64), n_cells - 1)
+
+
+def _los_draw(
+    plan: FloorPlan, model: object, d_cell: npt.NDArray[np.float64], counts: npt.NDArray[np.float64]
+) -> LosDraw:
+    """What ``los_rule = "probability"`` draws from: both conditions' loss, Pr_LOS, the field."""
+    excess = model.excess_db  # type: ignore[attr-defined]
+    shape = d_cell.shape
+    loss_los = np.ascontiguousarray(excess(d_cell, counts, np.ones(shape, dtype=np.bool_)))
+    loss_nlos = np.ascontiguousarray(excess(d_cell, counts, np.zeros(shape, dtype=np.bool_)))
+    h = 1.0  # LOS field node spacing [m]: d_corr / 10
+    field_nx = math.ceil(plan.width_m / h - 1e-9) + 1
+    field_ny = math.ceil(plan.height_m / h - 1e-9) + 1
+    ny, nx = plan.shape
+    iy = np.minimum(np.floor((np.arange(ny) + 0.5) * plan.cell_m / h + 0.5), field_ny - 1)
+    ix = np.minimum(np.floor((np.arange(nx) + 0.5) * plan.cell_m / h + 0.5), field_nx - 1)
+    dist = np.array(d_cell, dtype=np.float64)
+    for a in (loss_los, loss_nlos, dist):
+        a.setflags(write=False)
+    return LosDraw(
+        loss_los, loss_nlos, dist, iy.astype(np.int64), ix.astype(np.int64), field_ny,
+        field_nx, h,
+    )  # fmt: skip
+
+
 def build_site(plan: FloorPlan, channel: Channel) -> SiteFields:
     """The site fields of ``channel`` on ``plan``: none for a distance-only channel."""
     pl, b = channel.pathloss, channel.building
     fading = channel.fading
     loss_db, los, k_plus_1 = NO_GRID, NO_MASK, 1.0
+    los_draw: LosDraw | None = None
     sigma = (0.0, 0.0)
     corr = (DEFAULT_CORR_M, DEFAULT_CORR_M)
+    if b.los_rule == "probability" and (pl.model != "3gpp-38.901-inh" or b.radio_map is not None):
+        raise ConfigError(
+            f"los_rule 'probability' is 3GPP TR 38.901 InH's LOS probability: use it with "
+            f"pathloss '3gpp-38.901-inh' and no radio map (got {pl.model!r}"
+            f"{' and a radio map' if b.radio_map is not None else ''})"
+        )
     if pl.indoor:
         model = indoor_model(
             pl.model, pl.carrier_hz, min_distance_m=pl.min_distance_m,
@@ -142,6 +249,8 @@ def build_site(plan: FloorPlan, channel: Channel) -> SiteFields:
         )
         loss_db.setflags(write=False)
         los = crossings.los
+        if b.los_rule == "probability":
+            los_draw = _los_draw(plan, model, d_cell, crossings.counts.astype(np.float64))
         cond_los, cond_nlos = model.condition(True), model.condition(False)
         sigma = (cond_los.sigma_sf_db, cond_nlos.sigma_sf_db)
         corr = (cond_los.corr_distance_m, cond_nlos.corr_distance_m)
@@ -159,6 +268,7 @@ def build_site(plan: FloorPlan, channel: Channel) -> SiteFields:
         fading=fading,
         lines=pl.lines,
         cell_m=float(plan.cell_m),
+        los_draw=los_draw,
     )
     gain = None
     if b.radio_map is not None:
@@ -176,8 +286,8 @@ def build_site(plan: FloorPlan, channel: Channel) -> SiteFields:
     nodes_x = math.ceil(plan.width_m / h - 1e-9) + 1
     nodes_y = math.ceil(plan.height_m / h - 1e-9) + 1
     if los.shape[0] > 0:
-        ix = np.minimum((np.arange(nodes_x) * h / plan.cell_m).astype(np.int64), los.shape[1] - 1)
-        iy = np.minimum((np.arange(nodes_y) * h / plan.cell_m).astype(np.int64), los.shape[0] - 1)
+        ix = _node_index(nodes_x, h, plan.cell_m, los.shape[1])
+        iy = _node_index(nodes_y, h, plan.cell_m, los.shape[0])
         node_los = np.ascontiguousarray(los[np.ix_(iy, ix)])
     else:
         node_los = np.ones((nodes_y, nodes_x), dtype=np.bool_)

@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import (
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -124,6 +125,27 @@ class ChannelConfig(_Record):
     radio_map: str | None = Field(
         None, min_length=1, description="radio map file (.npz grid or .csv survey)"
     )
+    los_rule: Literal["geometric", "probability"] = Field(
+        "geometric",
+        description="LOS per cell: geometric (no wall crossed) or probability (38.901 InH "
+        "Pr_LOS, drawn per episode)",
+    )
+
+    @field_validator("los_rule")
+    @classmethod
+    def _los_rule_fits(cls, value: str, info: ValidationInfo) -> str:
+        pathloss, radio_map = info.data.get("pathloss"), info.data.get("radio_map")
+        if value == "probability" and pathloss != "3gpp-38.901-inh":
+            raise ValueError(
+                f"draws 3GPP TR 38.901 InH's LOS probability, so it needs pathloss "
+                f"3gpp-38.901-inh (--pathloss), got {pathloss!r}; or use los_rule geometric"
+            )
+        if value == "probability" and radio_map is not None:
+            raise ValueError(
+                "draws the LOS of a path-loss model, and a radio map holds its own: drop "
+                "radio_map (--radio-map), or use los_rule geometric"
+            )
+        return value
 
     def build(self) -> Channel:
         """The engine's channel record."""
@@ -157,6 +179,7 @@ class ChannelConfig(_Record):
             shadowing_corr_m=self.shadowing_corr_m,
             los_fading=self.los_fading,
             radio_map=self.radio_map,
+            los_rule=self.los_rule,
         )
         return Channel(
             p_tx_dbm=self.p_tx_dbm,

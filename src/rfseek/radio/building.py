@@ -21,6 +21,10 @@ Args:
     radio_map: a radio map file (``.npz`` grid or ``.csv`` survey, ``radio/radiomap.py``): its
         mean path gain replaces the path-loss model (site-specific truth); the fast fading,
         and shadowing if asked for, come on top. None = the path-loss model.
+    los_rule: how a floor cell's LOS condition is decided: ``geometric`` (no wall crossed on
+        the straight line from the source) or ``probability`` (3GPP TR 38.901 InH only:
+        drawn per episode with Pr_LOS of Table 7.4.2-1, spatially consistent as §7.6.3.3;
+        ``engine.site``, docs/model.md §9.2).
 """
 
 from __future__ import annotations
@@ -29,15 +33,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-from rfseek.errors import ConfigError, check_nonnegative, check_positive
+from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
 
 from .propagation import WALL_MATERIALS
 
-__all__ = ["DEFAULT_CORR_M", "Building"]
+__all__ = ["DEFAULT_CORR_M", "LOS_RULES", "Building"]
 
 # d_corr of shadowing on a distance-only model [m]: *assumed*, WINNER II A1's LOS value
 # (D1.1.2 Table 4-5, 6 m), the models that have none take their numbers from A1 too.
 DEFAULT_CORR_M = 6.0
+LOS_RULES = ("geometric", "probability")
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,7 @@ class Building:
     shadowing_corr_m: float | None = None
     los_fading: bool = True
     radio_map: str | None = None
+    los_rule: str = "geometric"
 
     def __post_init__(self) -> None:
         losses = dict(self.wall_loss_db)
@@ -67,6 +73,7 @@ class Building:
             check_positive("shadowing_corr_m", self.shadowing_corr_m, "m")
         if self.radio_map is not None and not str(self.radio_map).strip():
             raise ConfigError("radio_map must be a file path (.npz or .csv), got an empty string")
+        check_choice("los_rule", self.los_rule, LOS_RULES)
 
     def __hash__(self) -> int:
         return hash(
@@ -76,6 +83,7 @@ class Building:
                 self.shadowing_corr_m,
                 self.los_fading,
                 self.radio_map,
+                self.los_rule,
             )
         )
 
@@ -89,6 +97,7 @@ class Building:
                 self.shadowing_corr_m,
                 self.los_fading,
                 self.radio_map,
+                self.los_rule,
             ),
         )
 

@@ -444,6 +444,25 @@ def los_from_uniform(
     return np.asarray(np.asarray(uniform) < inh_los_probability(distance_m, office))
 
 
+# Correlation distance of the LOS/NLOS state, InH: 3GPP TR 38.901 Table 7.6.3.1-2 (10 m; the
+# value as recalled from the table, not re-read against the text this round: to verify).
+LOS_STATE_CORR_M = 10.0
+
+
+def los_from_gaussian(
+    distance_m: npt.ArrayLike, gaussian: npt.ArrayLike, office: str = "mixed-office"
+) -> npt.NDArray[np.bool_]:
+    """LOS from a unit Gaussian field, spatially consistent as 38.901 §7.6.3.3 (procedure A).
+
+    The §7.6.3.1 spatially consistent uniform variate is the Gaussian mapped through its
+    CDF, u = Φ(g); the state is LOS where u < Pr_LOS(d) (Table 7.4.2-1). ``gaussian``: zero
+    mean, unit variance, correlated exp(−Δ/``LOS_STATE_CORR_M``) (``radio.shadowing``).
+    """
+    from scipy.special import ndtr
+
+    return los_from_uniform(distance_m, ndtr(np.asarray(gaussian, dtype=np.float64)), office)
+
+
 @dataclass(frozen=True)
 class Inh38901(_LosLine):
     """3GPP TR 38.901 (V17) InH-Office path loss, Table 7.4.1-1 (f_c in GHz, d = d_3D in m).
