@@ -107,7 +107,7 @@ def test_site_los_probability_refused_outside_38901_inh() -> None:
     channel = Channel(
         pathloss=PathLoss(model="winner2-a1"), building=Building(los_rule="probability")
     )
-    with pytest.raises(ConfigError, match="3gpp-38.901-inh"):
+    with pytest.raises(ConfigError, match=r"3gpp-38\.901-inh"):
         build_site(plan, channel)
     with pytest.raises(ConfigError, match="los_rule"):
         Building(los_rule="sometimes")

@@ -342,7 +342,10 @@ def load_map(
     path = Path(text)
     if path.suffix.lower() == ".txt":
         if start_m is not None:
-            raise ConfigError(f"{path}: a text grid marks its start with 'S'; drop start")
+            raise ConfigError(
+                f"{path}: a text grid marks its start and source with 'S' and 'T'; drop "
+                f"start (the source may be moved, with source_m)"
+            )
         return _with_source(load_text(path, cell_m), source_m)
     if path.is_file():
         if cell_m is None or start_m is None or source_m is None:
