@@ -14,8 +14,9 @@ of the floor cell that holds it, and its value is σ_cond · u_cond there.
 With ``los_rule = "probability"`` (38.901 InH only) the LOS condition is not the map's: each
 episode draws it first (``LosDraw``), from its generator, before its shadowing — a unit
 Gaussian field on a 1 m node grid with correlation exp(−Δ/10 m), u = Φ(g) at the node
-nearest each cell centre, LOS where u < Pr_LOS(d_2D) (Table 7.4.2-1, mixed office; §7.6.3.3
-spatial consistency) — and the cell's loss, fading and shadowing condition follow it.
+nearest each cell centre, LOS where u < Pr_LOS(d_2D) (Table 7.4.2-1, mixed office; the
+spatial consistency of 38.901 clause 7.6.3.3) — and the cell's loss, fading and shadowing
+condition follow it.
 """
 
 from __future__ import annotations

@@ -68,8 +68,9 @@ COLUMNS_DIR = "columns"
 OUTPUT_FILES = ("robustness.csv", "robustness.md")
 MAP_NAME = "office-rooms-120x75"
 PATHLOSS = "cost231-multiwall"
-# Loss per wall crossed [dB], every material alike: COST 231 Final Report §4.6.3, Table 4.6.3
-# (MWM fitted at 1.8 GHz): L_w1 = 3.4 dB (light walls), L_w2 = 6.9 dB (heavy walls).
+# Loss per wall crossed [dB], every material alike: the COST 231 multi-wall model's L_w1 =
+# 3.4 dB (light walls) and L_w2 = 6.9 dB (heavy walls), COST 231 final report ch. 4.7 (the
+# defaults of world.materials, docs/model.md §9.1).
 WALL_LOSSES_DB = {"none": 0.0, "light": 3.4, "heavy": 6.9}
 SIGMAS_DB = (0.0, 3.0, 6.0, 9.0)
 WALL_FLAGS = ("heavy", "light", "glass", "door")

@@ -5,14 +5,15 @@ One column per source placement. Top: the censored median flight time over the o
 the top) against shadowing σ; bottom: the success rate (within r_v). One colour per wall
 loss (none, light, heavy); one line style and marker per navigator of the family.
 
-The rows come from the study (``StudyRow``): plots sit below experiments and do not choose.
+The rows come from the study (``experiments.robustness.StudyRow``, read through the
+``StudyCell`` protocol): plots sit below experiments and do not choose.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -22,15 +23,37 @@ from rfseek.plots.compare import RATIO_TICKS
 from rfseek.plots.style import FONT_SIZE_PT, new_figure, style_axes
 
 if TYPE_CHECKING:
-    from rfseek.experiments.robustness import StudyRow
+    from rfseek.engine import Summary
 
-__all__ = ["WALL_COLORS", "robustness_figure"]
+__all__ = ["WALL_COLORS", "StudyCell", "robustness_figure"]
 
 WALL_COLORS = {"none": "#1e8449", "light": "#d35400", "heavy": "#1f5fa8"}
 _STYLES = (("-", "o"), ("--", "s"), (":", "^"), ("-.", "D"))
 
 
-def robustness_figure(rows: Sequence[StudyRow], *, title: str | None = None) -> Figure:
+class _Cell(Protocol):
+    @property
+    def summary(self) -> Summary: ...
+    @property
+    def censored_median_ratio(self) -> float: ...
+
+
+class StudyCell(Protocol):
+    """What the figure reads of one navigator in one column (``experiments.robustness``)."""
+
+    @property
+    def agent(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def wall(self) -> str: ...
+    @property
+    def sigma_db(self) -> float: ...
+    @property
+    def cell(self) -> _Cell: ...
+
+
+def robustness_figure(rows: Sequence[StudyCell], *, title: str | None = None) -> Figure:
     """Ratio to the oracle and success against σ, one line per wall loss (and navigator)."""
     if not rows:
         raise ValueError("robustness_figure: no rows to draw")

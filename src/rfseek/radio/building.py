@@ -23,8 +23,8 @@ Args:
         and shadowing if asked for, come on top. None = the path-loss model.
     los_rule: how a floor cell's LOS condition is decided: ``geometric`` (no wall crossed on
         the straight line from the source) or ``probability`` (3GPP TR 38.901 InH only:
-        drawn per episode with Pr_LOS of Table 7.4.2-1, spatially consistent as §7.6.3.3;
-        ``engine.site``, docs/model.md §9.2).
+        drawn per episode with Pr_LOS of Table 7.4.2-1, spatially consistent as 38.901
+        clause 7.6.3.3; ``engine.site``, docs/model.md §9.2).
 """
 
 from __future__ import annotations
