@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import (
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -55,7 +56,10 @@ class MapConfig(_Record):
         None, min_length=2, max_length=2, description="UAV start [x, y] of an image map [m]"
     )
     source_m: list[float] | None = Field(
-        None, min_length=2, max_length=2, description="source [x, y] of an image map [m]"
+        None,
+        min_length=2,
+        max_length=2,
+        description="source [x, y] [m]: required for an image map, moves any other map's",
     )
 
     @field_validator("name")
@@ -121,6 +125,27 @@ class ChannelConfig(_Record):
     radio_map: str | None = Field(
         None, min_length=1, description="radio map file (.npz grid or .csv survey)"
     )
+    los_rule: Literal["geometric", "probability"] = Field(
+        "geometric",
+        description="LOS per cell: geometric (no wall crossed) or probability (38.901 InH "
+        "Pr_LOS, drawn per episode)",
+    )
+
+    @field_validator("los_rule")
+    @classmethod
+    def _los_rule_fits(cls, value: str, info: ValidationInfo) -> str:
+        pathloss, radio_map = info.data.get("pathloss"), info.data.get("radio_map")
+        if value == "probability" and pathloss != "3gpp-38.901-inh":
+            raise ValueError(
+                f"draws 3GPP TR 38.901 InH's LOS probability, so it needs pathloss "
+                f"3gpp-38.901-inh (--pathloss), got {pathloss!r}; or use los_rule geometric"
+            )
+        if value == "probability" and radio_map is not None:
+            raise ValueError(
+                "draws the LOS of a path-loss model, and a radio map holds its own: drop "
+                "radio_map (--radio-map), or use los_rule geometric"
+            )
+        return value
 
     def build(self) -> Channel:
         """The engine's channel record."""
@@ -154,6 +179,7 @@ class ChannelConfig(_Record):
             shadowing_corr_m=self.shadowing_corr_m,
             los_fading=self.los_fading,
             radio_map=self.radio_map,
+            los_rule=self.los_rule,
         )
         return Channel(
             p_tx_dbm=self.p_tx_dbm,
@@ -354,6 +380,10 @@ def _load_plan(cfg: MapConfig) -> FloorPlan:
     try:
         return load_map(cfg.name, cfg.cell_m, start_m=start, source_m=source)  # type: ignore[arg-type]
     except RfseekError as exc:
+        if source is not None and f"source {source}" in str(exc):  # the moved source's fault
+            raise ConfigError(
+                f"map.source_m = {list(source)} (--source-m) on {cfg.name!r}: {exc}"
+            ) from exc
         raise ConfigError(f"map.name = {cfg.name!r}: {exc}") from exc
     except (OSError, ValueError) as exc:
         raise ConfigError(f"map.name = {cfg.name!r}: cannot read it ({exc})") from exc
