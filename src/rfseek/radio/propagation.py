@@ -444,8 +444,10 @@ def los_from_uniform(
     return np.asarray(np.asarray(uniform) < inh_los_probability(distance_m, office))
 
 
-# Correlation distance of the LOS/NLOS state, InH: 3GPP TR 38.901 Table 7.6.3.1-2 (10 m; the
-# value as recalled from the table, not re-read against the text this round: to verify).
+# Correlation distance of the LOS/NLOS state, InH: 3GPP TR 38.901 Table 7.6.3.1-2 (10 m). The
+# table's own text was not in the stored sources; an independent 38.901 spatial-consistency
+# calibration script reads the same 10 m for InH ("Table 7.6.3.1-2 Indoor LOS/NLOS state
+# correlation distance"), so the value is corroborated, not re-read from the standard.
 LOS_STATE_CORR_M = 10.0
 
 
