@@ -374,6 +374,11 @@ class BayesNavigator(Navigator):
             log_p = np.where(self.walls.reshape(-1)[self.grid.cell_index], -np.inf, log_p)
         return int(np.argmax(log_p))
 
+    def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
+        """(ny·nx,) the distance field [m] the planner descends: to the MAP hypothesis."""
+        goal = self.grid.cell_index[self.target()]
+        return geodesic_field(self.plan, int(goal))
+
     def _moves(
         self, x_m: float, y_m: float
     ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -391,7 +396,8 @@ class BayesNavigator(Navigator):
         return moves
 
     def choose(self, rng: np.random.Generator) -> int:
-        """The feasible heading that brings the UAV closest to the MAP source through free space.
+        """The feasible heading that brings the UAV closest to the MAP source through free space
+        (``goal_field``: ``bayes-robust`` descends its posterior's expected distance instead).
 
         Cost of a heading: the distance field at its end point, plus ``revisit_penalty``
         steps per earlier visit of that block. When no heading gains a quarter step on the
@@ -401,8 +407,7 @@ class BayesNavigator(Navigator):
         view = self.view
         cell_m = view.cell_m
         shape = self.walls.shape
-        goal = self.grid.cell_index[self.target()]
-        field = geodesic_field(self.plan, int(goal))
+        field = self.goal_field(rng)
         feasible, ex, ey = self._moves(self.x_m, self.y_m)
         if not feasible.any():
             return int(rng.integers(0, N_HEADINGS))

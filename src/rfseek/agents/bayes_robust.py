@@ -44,9 +44,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 from scipy import special
+from scipy.sparse import csgraph
 
-from rfseek.errors import ConfigError, check_nonnegative, check_positive
+from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
 from rfseek.world.crossings import wall_crossings
+from rfseek.world.distance import free_cell_graph
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 from rfseek.world.materials import N_MATERIALS
 
@@ -59,6 +61,7 @@ if TYPE_CHECKING:
 __all__ = ["RobustBayesAgent", "RobustBayesNavigator", "walls_to_points"]
 
 CROSSING_CACHE_SIZE = 4_000  # leg-middle cells whose wall counts a navigator remembers
+PLANNERS = ("expected", "map")
 
 
 @numba.njit(cache=True, nogil=True)
@@ -93,16 +96,25 @@ class RobustBayesAgent:
         wall_losses_db: the losses per wall crossed considered, uniform prior [dB] (*assumed*).
         shadowing_db: σ_s of the correlated shadowing [dB] (*assumed*).
         shadowing_corr_m: its decorrelation distance d_corr [m] (*assumed*).
+        reference_m: the reference distance d_ref of the intercept, PL(d_ref) on
+            ``intercept_range_db`` [m] (*assumed*).
+        planner: ``expected`` (descend the posterior's expected geodesic distance, estimated
+            from ``plan_samples`` draws re-drawn every ``resample_epochs`` epochs) or ``map``
+            (``bayes``'s: descend the distance to the MAP hypothesis).
         grid_m, decorrelation_wavelengths, model_sigma_db, path_points, revisit_penalty,
             map_known: as ``BayesAgent``.
     """
 
-    p_tx_range_dbm: tuple[float, float] = (-20.0, 20.0)
-    intercept_range_db: tuple[float, float] = (35.0, 50.0)
+    p_tx_range_dbm: tuple[float, float] = (0.0, 23.0)
+    intercept_range_db: tuple[float, float] = (47.0, 57.0)
     exponents: tuple[float, ...] = (1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0)
     wall_losses_db: tuple[float, ...] = (0.0, 2.0, 4.0, 6.0)
     shadowing_db: float = 6.0
     shadowing_corr_m: float = 6.0
+    reference_m: float = 4.0
+    planner: str = "expected"
+    plan_samples: int = 16
+    resample_epochs: int = 4
     grid_m: float = 1.0
     decorrelation_wavelengths: float = 0.5
     model_sigma_db: float = 1.0
@@ -123,6 +135,12 @@ class RobustBayesAgent:
             raise ConfigError(f"wall_losses_db must be >= 0 dB, got {losses}")
         check_nonnegative("shadowing_db", self.shadowing_db, "dB")
         check_positive("shadowing_corr_m", self.shadowing_corr_m, "m")
+        check_positive("reference_m", self.reference_m, "m")
+        check_choice("planner", self.planner, PLANNERS)
+        for name in ("plan_samples", "resample_epochs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or value < 1:
+                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
         check_filter_params(self)
 
     @property
@@ -169,6 +187,36 @@ class RobustBayesNavigator(BayesNavigator):
         self._crossings: dict[tuple[int, int], npt.NDArray[np.float64]] = {}
         self._hxk = np.ascontiguousarray(self.grid.xy_m[:, 0])
         self._hyk = np.ascontiguousarray(self.grid.xy_m[:, 1])
+        self._field: npt.NDArray[np.float64] | None = None
+        self._field_epoch = -1
+        self._field_plan = self.plan
+
+    def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
+        """(ny·nx,) the field the planner descends [m].
+
+        ``map``: the geodesic distance to the MAP hypothesis (``bayes``'s). ``expected``: the
+        mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
+        replacement; without the map, among those not on a learned wall), re-drawn every
+        ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
+        the posterior's expected distance, so a diffuse posterior is not chased mode by mode.
+        """
+        params = self.params
+        if params.planner == "map":
+            return super().goal_field(rng)
+        stale = self.epochs - self._field_epoch >= params.resample_epochs
+        if self._field is None or stale or self._field_plan is not self.plan:
+            log_p = self.log_posterior()
+            if not self.map_known:
+                log_p = np.where(self.walls.reshape(-1)[self.grid.cell_index], -np.inf, log_p)
+            p = np.exp(log_p - log_p.max())
+            draws = rng.choice(p.shape[0], size=params.plan_samples, p=p / p.sum())
+            goals, counts = np.unique(self.grid.cell_index[draws], return_counts=True)
+            graph = free_cell_graph(self.plan)
+            fields = np.atleast_2d(csgraph.dijkstra(graph, directed=False, indices=goals))
+            self._field = np.asarray(counts @ fields / counts.sum())
+            self._field_epoch = self.epochs
+            self._field_plan = self.plan
+        return self._field
 
     def log_posterior(self) -> npt.NDArray[np.float64]:
         """(K,) log posterior of the hypotheses, (n, L_w, P0) summed out, normalised."""
@@ -225,7 +273,8 @@ class RobustBayesNavigator(BayesNavigator):
         bias, fade_sd = fade_stats_db(view.channel, n_eff)
         px, py, weight = self._path(x0, y0, r)
         d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
-        log_d = 0.5 * np.log10(np.maximum(d2, 1.0))  # clamped at 1 m
+        # log10(d / d_ref), d clamped at 1 m
+        log_d = 0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(params.reference_m)
         if view.channel.average == "linear":
             # dB of the mean linear gain d^−n over the points, per exponent: (J, K).
             gain = np.stack([(10.0 ** (-e * log_d)) @ weight for e in self._exp[:, 0]])
