@@ -113,8 +113,8 @@ class RobustBayesAgent:
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     planner: str = "expected"
-    plan_samples: int = 16
-    resample_epochs: int = 4
+    plan_samples: int = 32
+    resample_epochs: int = 2
     grid_m: float = 1.0
     decorrelation_wavelengths: float = 0.5
     model_sigma_db: float = 1.0
