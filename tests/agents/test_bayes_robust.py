@@ -30,8 +30,8 @@ def test_robust_agent_validates_and_registers() -> None:
     assert make_agent("bayes-robust-nomap").label == "bayes-robust-nomap"
     assert make_agent("bayes-nomap").label == "bayes-nomap"
     assert make_agent("bayes-nomap") == BayesAgent(map_known=False)
-    lo, hi = RobustBayesAgent().p0_range_dbm
-    assert (lo, hi) == (-20.0 - 50.0, 20.0 - 35.0)
+    lo, hi = RobustBayesAgent().p0_range_dbm  # P_tx 0..23 dBm, PL(4 m) 47..57 dB
+    assert (lo, hi) == (0.0 - 57.0, 23.0 - 47.0)
     with pytest.raises(ConfigError, match="exponents"):
         RobustBayesAgent(exponents=())
     with pytest.raises(ConfigError, match="wall_losses_db"):
@@ -40,6 +40,13 @@ def test_robust_agent_validates_and_registers() -> None:
         RobustBayesAgent(intercept_range_db=(50.0, 40.0))
     with pytest.raises(ConfigError, match="shadowing_corr_m"):
         RobustBayesAgent(shadowing_corr_m=0.0)
+    with pytest.raises(ConfigError, match="reference_m"):
+        RobustBayesAgent(reference_m=-1.0)
+    with pytest.raises(ConfigError, match="planner"):
+        RobustBayesAgent(planner="mean")
+    for name in ("plan_samples", "resample_epochs"):
+        with pytest.raises(ConfigError, match=name):
+            RobustBayesAgent(**{name: 0})
 
 
 def test_walls_to_points_matches_count_crossings() -> None:
@@ -72,6 +79,39 @@ def test_robust_finds_the_source_in_office_rooms_realistic_channel() -> None:
                        window_s=1.0, success="radius", t_max_s=600.0)  # fmt: skip
     r = run_batch(spec, 3, seed=0, workers=1)
     assert r.success.sum() >= 1, r.final_distance_m
+
+
+def test_robust_reaches_the_source_on_the_realistic_world() -> None:
+    """Regression guard on the realistic preset's world (office rooms, 3GPP InH, correlated
+    shadowing, radius rule) at v = 4 m/s, T_S = 1 s, T_max = 100 s (2.4× the oracle): with the
+    MAP planner and the wide priors of the first design it fails both episodes."""
+    spec = EpisodeSpec(plan=ROOMS, agent=RobustBayesAgent(), channel=INH, speed_mps=4.0,
+                       window_s=1.0, success="radius", t_max_s=100.0)  # fmt: skip
+    r = run_batch(spec, 2, seed=7, workers=1)
+    assert r.success.all(), r.final_distance_m
+
+
+def test_robust_expected_planner_descends_the_mean_distance_of_its_draws() -> None:
+    """The ``expected`` planner's field is the mean geodesic distance to the posterior's
+    draws (a point mass: exactly the MAP planner's field), re-drawn only every few epochs."""
+    agent = RobustBayesAgent(resample_epochs=3)
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    field = nav.goal_field(rng)
+    free = ~np.isinf(field)
+    assert free.sum() == (~TOY.walls).sum()
+    assert nav.goal_field(rng) is field  # not re-drawn within resample_epochs
+    nav.epochs += 3
+    assert nav.goal_field(rng) is not field
+    # All posterior mass on one hypothesis: every draw is it, the field is the MAP's.
+    nav.s0, nav.s1[:], nav.s2[:] = 1.0, 0.0, 1e6
+    nav.s2[:, 5] = 0.0
+    nav.epochs += 3
+    want = dataclasses.replace(agent, planner="map").navigator(view, np.random.default_rng(0))
+    want.s0, want.s1, want.s2 = nav.s0, nav.s1, nav.s2
+    np.testing.assert_allclose(nav.goal_field(rng), want.goal_field(rng))
+    assert int(np.argmin(nav.goal_field(rng))) == int(nav.grid.cell_index[5])
 
 
 @pytest.mark.parametrize("agent", [RobustBayesAgent(), BayesAgent(map_known=False)])

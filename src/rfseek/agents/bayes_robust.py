@@ -3,14 +3,18 @@
 ``bayes`` assumes the exact path-loss line and P_tx of ``view.channel``. This one assumes only
 the *form* of an indoor model, with its parameters unknown:
 
-    P̄ = P0 − 10·n·⟨log10 d⟩ − L_w·W(c, p) + b(n_eff) + s + f
+    P̄ = P0 − 10·n·⟨log10(d / d_ref)⟩ − L_w·W(c, p) + b(n_eff) + s + f
 
-- P0 = P_tx − PL(1 m): unknown, uniform on [p_tx_lo − intercept_hi, p_tx_hi − intercept_lo]
-  (the intercept range, *assumed* 35–50 dB, spans free space at 1 m at 2.4 GHz, 40 dB, and
-  what a log-distance fit of the indoor models over a floor gives, e.g. 45 dB for 3GPP InH
-  on ``office-rooms-120x75``), marginalised analytically as in ``bayes-ptx``.
+- P0 = P_tx − PL(d_ref), the power at the reference distance d_ref = ``reference_m`` (4 m):
+  unknown, uniform on [p_tx_lo − intercept_hi, p_tx_hi − intercept_lo], marginalised
+  analytically as in ``bayes-ptx``. P_tx ∈ (0, 23) dBm: 23 dBm is 3GPP's default UE power
+  class 3 (TS 36.101 / 38.101-1), 0 dBm *assumed* (a low-power BLE/Wi-Fi device).
+  PL(d_ref) ∈ (47, 57) dB: free space at 4 m at 2.4 GHz (52.1 dB) ± 5 dB, *assumed*. Near
+  the antenna the indoor models agree with free space and fan out beyond (3GPP InH LOS and
+  NLOS are 50.4 and 49.8 dB at 4 m); anchoring the unknown exponent there keeps a steep
+  exponent from starting at a high intercept, which put weak readings next to the source.
 - n: the distance exponent, unknown on ``exponents`` (*assumed* 1.6–4.0: 3GPP InH LOS 1.73,
-  NLOS 3.83, free space 2); ⟨log10 d⟩ the mean over the window's path points.
+  NLOS 3.83, free space 2); ⟨log10 d⟩ the mean over the window's path points (d ≥ 1 m).
 - L_w: the loss per wall crossed, unknown on ``wall_losses_db`` (*assumed* 0–6 dB: an
   *effective* loss per wall, which with many walls crossed is far below one wall's
   penetration loss, as the measured multi-wall models' sub-linear count terms say); W(c, p)
@@ -31,7 +35,14 @@ S1 = Σ w a u, S2 = Σ w u² (a = 1 − ρ, w = 1/var); P0 is integrated out in 
 (log L = −½(S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0, s = S0^−½), and
 (n, L_w) is summed over with a uniform prior. All per-epoch work is numpy over (pairs,
 hypotheses); the wall counts from a leg's middle cell to every hypothesis are one compiled
-loop, remembered per cell. The planner is ``bayes``'s (and so is ``map_known``).
+loop, remembered per cell.
+
+Planning (``planner = "expected"``): not towards the MAP hypothesis, which under model mismatch
+is for most of the flight a wrong one near the UAV, but down the posterior's expected
+geodesic distance, estimated from ``plan_samples`` draws of the posterior re-drawn every
+``resample_epochs`` epochs (``goal_field``); the rest of the planner — feasible headings,
+revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s. ``planner = "map"`` is
+``bayes``'s planner.
 """
 
 from __future__ import annotations
