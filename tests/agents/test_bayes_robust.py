@@ -148,8 +148,9 @@ def test_nomap_never_reads_the_walls(agent: BayesAgent | RobustBayesAgent) -> No
 
 
 def test_nomap_learns_a_wall_from_a_blocked_heading() -> None:
-    view = EpisodeSpec(plan=TOY, agent=BayesAgent(map_known=False)).navigator_view
-    nav = BayesAgent(map_known=False).navigator(view, np.random.default_rng(0))
+    agent = BayesAgent(map_known=False, learn_walls="first")
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
     x0, y0 = nav.x_m, nav.y_m
     nav.observe(_result(nav, 0, 2, view.step_m, -60.0), np.random.default_rng(0))
     learned = np.argwhere(nav.walls)
@@ -162,3 +163,29 @@ def test_nomap_learns_a_wall_from_a_blocked_heading() -> None:
     assert not nav.walls[int(nav.y_m / cell), int(nav.x_m / cell)]  # where it flew: free
     robust = RobustBayesAgent(map_known=False).navigator(view, np.random.default_rng(0))
     assert not robust.walls.any()
+
+
+def test_nomap_run_learning_marks_the_blocked_leg_and_clears_what_it_flies_through() -> None:
+    agent = BayesAgent(map_known=False)  # learn_walls = "run", the default
+    assert agent.learn_walls == "run"
+    view = EpisodeSpec(plan=TOY, agent=agent, speed_mps=2.0).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    x0, y0 = nav.x_m, nav.y_m
+    cell = view.cell_m
+    # Chose east (0), flew north (2): every cell of the east leg not flown through is marked.
+    nav.observe(_result(nav, 0, 2, view.step_m, -60.0), np.random.default_rng(0))
+    east = [(int(y0 / cell), int((x0 + t) / cell)) for t in np.linspace(0.0, view.step_m, 33)]
+    want = {c for c in east if c != (int(y0 / cell), int(x0 / cell))}
+    assert {tuple(c) for c in np.argwhere(nav.walls)} == want
+    assert len(want) > 1  # more than the first cell, unlike learn_walls = "first"
+    first = BayesAgent(map_known=False, learn_walls="first").navigator(
+        view, np.random.default_rng(0)
+    )
+    first.observe(_result(first, 0, 2, view.step_m, -60.0), np.random.default_rng(0))
+    assert np.argwhere(first.walls).shape[0] == 1
+    # Back south, then east through the marked cells: they were free after all.
+    nav.observe(_result(nav, 6, 6, view.step_m, -60.0), np.random.default_rng(0))
+    nav.observe(_result(nav, 0, 0, view.step_m, -60.0), np.random.default_rng(0))
+    assert not nav.walls.any()
+    with pytest.raises(ConfigError, match="learn_walls"):
+        BayesAgent(learn_walls="all")

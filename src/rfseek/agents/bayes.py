@@ -44,8 +44,9 @@ Map knowledge (``map_known``, agents ``bayes-nomap``, ``bayes-robust-nomap``): w
 ``map_known = False`` the navigator never reads ``view.walls``; it knows only the grid's
 shape and cell size (the outline), starts believing every cell free (hypotheses over the whole
 outline) and learns walls from blocked headings: when the heading flown is not the one chosen
-(``redraw``) or the leg ends short (``stop``), the first cell along the chosen leg that it has
-not flown through is marked a wall (cells it flew through are known free and never marked).
+(``redraw``) or the leg ends short (``stop``), every cell along the chosen leg that it has not
+flown through is marked a wall (``learn_walls = "run"``; ``"first"``: only the first such
+cell), and a marked cell it later flies through is cleared (cells flown through are free).
 It plans (distance field, feasible headings) on the walls learned so far (docs/model.md §4.9).
 """
 
@@ -60,7 +61,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse, special
 
-from rfseek.errors import ConfigError, check_nonnegative, check_positive
+from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
 from rfseek.world.distance import (
     field_at,
     free_cell_graph,
@@ -91,6 +92,7 @@ __all__ = [
 
 DB_PER_NEPER = 10.0 / math.log(10.0)  # 10·log10(e) [dB]
 MOVE_CACHE_SIZE = 20_000  # points whose moves a navigator remembers
+LEARN_WALLS = ("first", "run")  # map_known = False: what a blocked heading marks a wall
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +160,7 @@ def check_filter_params(agent: Any) -> None:
     check_positive("decorrelation_wavelengths", agent.decorrelation_wavelengths)
     check_nonnegative("model_sigma_db", agent.model_sigma_db, "dB")
     check_nonnegative("revisit_penalty", agent.revisit_penalty)
+    check_choice("learn_walls", agent.learn_walls, LEARN_WALLS)
     points = agent.path_points
     if int(points) != points or points < 1:
         raise ConfigError(f"path_points must be an integer >= 1, got {points!r}")
@@ -179,6 +182,9 @@ class BayesAgent:
         revisit_penalty: extra cost per earlier visit of an end point's block, in steps [-].
         map_known: True: plan on the floor plan's walls; False: the outline only, walls
             learned from blocked headings (module docstring).
+        learn_walls: without the map, what a blocked heading marks: ``first``, the first cell
+            along the chosen leg not flown through; ``run``, every such cell of the leg (and a
+            marked cell later flown through is cleared).
     """
 
     estimate_p_tx: bool = False
@@ -189,6 +195,7 @@ class BayesAgent:
     path_points: int = 8
     revisit_penalty: float = 0.5
     map_known: bool = True
+    learn_walls: str = "run"
 
     def __post_init__(self) -> None:
         lo, hi = (float(v) for v in self.p_tx_range_dbm)
@@ -334,18 +341,28 @@ class BayesNavigator(Navigator):
     def _learn(self, x0: float, y0: float, r: EpochResult) -> None:
         """Record the cells flown through as free; a blocked chosen heading marks a wall."""
         self._mark_free(x0, y0, r.heading_flown, r.flown_m)
+        if self.params.learn_walls == "run":
+            false_wall = self.walls & self._known_free  # flown through: not a wall after all
+            if false_wall.any():
+                self._set_walls(self.walls & ~false_wall)
         blocked = r.heading_flown != r.heading_chosen or r.redraws > 0
         if not blocked and r.flown_m >= self.view.step_m - 1e-9:
             return
         free = self._known_free.reshape(-1)
-        for c in self._leg_cells(x0, y0, r.heading_chosen, self.view.step_m):
-            if not free[c]:
-                walls = np.array(self.plan.walls)
-                walls.reshape(-1)[c] = True
-                self.plan = WallGrid(walls, self.view.cell_m)
-                self.walls = np.asarray(self.plan.walls)
-                self._move_cache.clear()
-                return
+        unknown = [c for c in self._leg_cells(x0, y0, r.heading_chosen, self.view.step_m)
+                   if not free[c]]  # fmt: skip
+        if unknown:
+            walls = np.array(self.plan.walls)
+            if self.params.learn_walls == "run":
+                walls.reshape(-1)[unknown] = True
+            else:
+                walls.reshape(-1)[unknown[0]] = True
+            self._set_walls(walls)
+
+    def _set_walls(self, walls: npt.NDArray[np.bool_]) -> None:
+        self.plan = WallGrid(walls, self.view.cell_m)
+        self.walls = np.asarray(self.plan.walls)
+        self._move_cache.clear()
 
     def observe(self, result: EpochResult, rng: np.random.Generator) -> None:
         """Fold the window average into the posterior and move to the reported position."""

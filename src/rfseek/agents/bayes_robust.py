@@ -113,7 +113,7 @@ class RobustBayesAgent:
             from ``plan_samples`` draws re-drawn every ``resample_epochs`` epochs) or ``map``
             (``bayes``'s: descend the distance to the MAP hypothesis).
         grid_m, decorrelation_wavelengths, model_sigma_db, path_points, revisit_penalty,
-            map_known: as ``BayesAgent``.
+            map_known, learn_walls: as ``BayesAgent``.
     """
 
     p_tx_range_dbm: tuple[float, float] = (0.0, 23.0)
@@ -132,6 +132,7 @@ class RobustBayesAgent:
     path_points: int = 8
     revisit_penalty: float = 0.5
     map_known: bool = True
+    learn_walls: str = "run"
 
     def __post_init__(self) -> None:
         for name in ("p_tx_range_dbm", "intercept_range_db"):
