@@ -3,14 +3,18 @@
 ``bayes`` assumes the exact path-loss line and P_tx of ``view.channel``. This one assumes only
 the *form* of an indoor model, with its parameters unknown:
 
-    P̄ = P0 − 10·n·⟨log10 d⟩ − L_w·W(c, p) + b(n_eff) + s + f
+    P̄ = P0 − 10·n·⟨log10(d / d_ref)⟩ − L_w·W(c, p) + b(n_eff) + s + f
 
-- P0 = P_tx − PL(1 m): unknown, uniform on [p_tx_lo − intercept_hi, p_tx_hi − intercept_lo]
-  (the intercept range, *assumed* 35–50 dB, spans free space at 1 m at 2.4 GHz, 40 dB, and
-  what a log-distance fit of the indoor models over a floor gives, e.g. 45 dB for 3GPP InH
-  on ``office-rooms-120x75``), marginalised analytically as in ``bayes-ptx``.
+- P0 = P_tx − PL(d_ref), the power at the reference distance d_ref = ``reference_m`` (4 m):
+  unknown, uniform on [p_tx_lo − intercept_hi, p_tx_hi − intercept_lo], marginalised
+  analytically as in ``bayes-ptx``. P_tx ∈ (0, 23) dBm: 23 dBm is 3GPP's default UE power
+  class 3 (TS 36.101 / 38.101-1), 0 dBm *assumed* (a low-power BLE/Wi-Fi device).
+  PL(d_ref) ∈ (47, 57) dB: free space at 4 m at 2.4 GHz (52.1 dB) ± 5 dB, *assumed*. Near
+  the antenna the indoor models agree with free space and fan out beyond (3GPP InH LOS and
+  NLOS are 50.4 and 49.8 dB at 4 m); anchoring the unknown exponent there keeps a steep
+  exponent from starting at a high intercept, which put weak readings next to the source.
 - n: the distance exponent, unknown on ``exponents`` (*assumed* 1.6–4.0: 3GPP InH LOS 1.73,
-  NLOS 3.83, free space 2); ⟨log10 d⟩ the mean over the window's path points.
+  NLOS 3.83, free space 2); ⟨log10 d⟩ the mean over the window's path points (d ≥ 1 m).
 - L_w: the loss per wall crossed, unknown on ``wall_losses_db`` (*assumed* 0–6 dB: an
   *effective* loss per wall, which with many walls crossed is far below one wall's
   penetration loss, as the measured multi-wall models' sub-linear count terms say); W(c, p)
@@ -31,7 +35,14 @@ S1 = Σ w a u, S2 = Σ w u² (a = 1 − ρ, w = 1/var); P0 is integrated out in 
 (log L = −½(S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0, s = S0^−½), and
 (n, L_w) is summed over with a uniform prior. All per-epoch work is numpy over (pairs,
 hypotheses); the wall counts from a leg's middle cell to every hypothesis are one compiled
-loop, remembered per cell. The planner is ``bayes``'s (and so is ``map_known``).
+loop, remembered per cell.
+
+Planning (``planner = "expected"``): not towards the MAP hypothesis, which under model mismatch
+is for most of the flight a wrong one near the UAV, but down the posterior's expected
+geodesic distance, estimated from ``plan_samples`` draws of the posterior re-drawn every
+``resample_epochs`` epochs (``goal_field``); the rest of the planner — feasible headings,
+revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s. ``planner = "map"`` is
+``bayes``'s planner.
 """
 
 from __future__ import annotations
@@ -44,9 +55,11 @@ import numba
 import numpy as np
 import numpy.typing as npt
 from scipy import special
+from scipy.sparse import csgraph
 
-from rfseek.errors import ConfigError, check_nonnegative, check_positive
+from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
 from rfseek.world.crossings import wall_crossings
+from rfseek.world.distance import free_cell_graph
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 from rfseek.world.materials import N_MATERIALS
 
@@ -59,6 +72,7 @@ if TYPE_CHECKING:
 __all__ = ["RobustBayesAgent", "RobustBayesNavigator", "walls_to_points"]
 
 CROSSING_CACHE_SIZE = 4_000  # leg-middle cells whose wall counts a navigator remembers
+PLANNERS = ("expected", "map")
 
 
 @numba.njit(cache=True, nogil=True)
@@ -93,22 +107,32 @@ class RobustBayesAgent:
         wall_losses_db: the losses per wall crossed considered, uniform prior [dB] (*assumed*).
         shadowing_db: σ_s of the correlated shadowing [dB] (*assumed*).
         shadowing_corr_m: its decorrelation distance d_corr [m] (*assumed*).
+        reference_m: the reference distance d_ref of the intercept, PL(d_ref) on
+            ``intercept_range_db`` [m] (*assumed*).
+        planner: ``expected`` (descend the posterior's expected geodesic distance, estimated
+            from ``plan_samples`` draws re-drawn every ``resample_epochs`` epochs) or ``map``
+            (``bayes``'s: descend the distance to the MAP hypothesis).
         grid_m, decorrelation_wavelengths, model_sigma_db, path_points, revisit_penalty,
-            map_known: as ``BayesAgent``.
+            map_known, learn_walls: as ``BayesAgent``.
     """
 
-    p_tx_range_dbm: tuple[float, float] = (-20.0, 20.0)
-    intercept_range_db: tuple[float, float] = (35.0, 50.0)
+    p_tx_range_dbm: tuple[float, float] = (0.0, 23.0)
+    intercept_range_db: tuple[float, float] = (47.0, 57.0)
     exponents: tuple[float, ...] = (1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0)
     wall_losses_db: tuple[float, ...] = (0.0, 2.0, 4.0, 6.0)
     shadowing_db: float = 6.0
     shadowing_corr_m: float = 6.0
+    reference_m: float = 4.0
+    planner: str = "expected"
+    plan_samples: int = 32
+    resample_epochs: int = 2
     grid_m: float = 1.0
     decorrelation_wavelengths: float = 0.5
     model_sigma_db: float = 1.0
     path_points: int = 8
     revisit_penalty: float = 0.5
     map_known: bool = True
+    learn_walls: str = "run"
 
     def __post_init__(self) -> None:
         for name in ("p_tx_range_dbm", "intercept_range_db"):
@@ -123,6 +147,12 @@ class RobustBayesAgent:
             raise ConfigError(f"wall_losses_db must be >= 0 dB, got {losses}")
         check_nonnegative("shadowing_db", self.shadowing_db, "dB")
         check_positive("shadowing_corr_m", self.shadowing_corr_m, "m")
+        check_positive("reference_m", self.reference_m, "m")
+        check_choice("planner", self.planner, PLANNERS)
+        for name in ("plan_samples", "resample_epochs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or value < 1:
+                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
         check_filter_params(self)
 
     @property
@@ -169,6 +199,36 @@ class RobustBayesNavigator(BayesNavigator):
         self._crossings: dict[tuple[int, int], npt.NDArray[np.float64]] = {}
         self._hxk = np.ascontiguousarray(self.grid.xy_m[:, 0])
         self._hyk = np.ascontiguousarray(self.grid.xy_m[:, 1])
+        self._field: npt.NDArray[np.float64] | None = None
+        self._field_epoch = -1
+        self._field_plan = self.plan
+
+    def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
+        """(ny·nx,) the field the planner descends [m].
+
+        ``map``: the geodesic distance to the MAP hypothesis (``bayes``'s). ``expected``: the
+        mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
+        replacement; without the map, among those not on a learned wall), re-drawn every
+        ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
+        the posterior's expected distance, so a diffuse posterior is not chased mode by mode.
+        """
+        params = self.params
+        if params.planner == "map":
+            return super().goal_field(rng)
+        stale = self.epochs - self._field_epoch >= params.resample_epochs
+        if self._field is None or stale or self._field_plan is not self.plan:
+            log_p = self.log_posterior()
+            if not self.map_known:
+                log_p = np.where(self.walls.reshape(-1)[self.grid.cell_index], -np.inf, log_p)
+            p = np.exp(log_p - log_p.max())
+            draws = rng.choice(p.shape[0], size=params.plan_samples, p=p / p.sum())
+            goals, counts = np.unique(self.grid.cell_index[draws], return_counts=True)
+            graph = free_cell_graph(self.plan)
+            fields = np.atleast_2d(csgraph.dijkstra(graph, directed=False, indices=goals))
+            self._field = np.asarray(counts @ fields / counts.sum())
+            self._field_epoch = self.epochs
+            self._field_plan = self.plan
+        return self._field
 
     def log_posterior(self) -> npt.NDArray[np.float64]:
         """(K,) log posterior of the hypotheses, (n, L_w, P0) summed out, normalised."""
@@ -225,7 +285,8 @@ class RobustBayesNavigator(BayesNavigator):
         bias, fade_sd = fade_stats_db(view.channel, n_eff)
         px, py, weight = self._path(x0, y0, r)
         d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
-        log_d = 0.5 * np.log10(np.maximum(d2, 1.0))  # clamped at 1 m
+        # log10(d / d_ref), d clamped at 1 m
+        log_d = 0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(params.reference_m)
         if view.channel.average == "linear":
             # dB of the mean linear gain d^−n over the points, per exponent: (J, K).
             gain = np.stack([(10.0 ** (-e * log_d)) @ weight for e in self._exp[:, 0]])
