@@ -15,6 +15,7 @@ from rfseek.radio.shadowing import (
     draw_shadowing,
     embedding_spectrum,
     shadow_at,
+    unit_field,
     unit_fields,
 )
 
@@ -54,6 +55,21 @@ def test_unit_fields_covariance_is_exactly_gudmundson(
     np.testing.assert_allclose(a_re @ a_re.T, target, atol=1e-12)
     np.testing.assert_allclose(a_im @ a_im.T, target, atol=1e-12)
     np.testing.assert_allclose(a_re @ a_im.T, 0.0, atol=1e-12)  # the two parts are independent
+
+
+@pytest.mark.parametrize(("ny", "nx", "cell_m", "d_m"), [(5, 7, 1.0, 4.0), (6, 4, 0.5, 2.0)])
+def test_unit_field_hartley_covariance_is_exactly_gudmundson(
+    ny: int, nx: int, cell_m: float, d_m: float
+) -> None:
+    spec = embedding_spectrum(ny, nx, cell_m, d_m)
+    a = np.zeros((ny * nx, spec.size))
+    for k in range(spec.size):  # the field is linear in the real normals: a = its matrix
+        z = np.zeros(spec.shape)
+        z.flat[k] = 1.0
+        a[:, k] = unit_field(ny, nx, cell_m, d_m, _BasisNormals(z)).ravel()  # type: ignore[arg-type]
+    iy, ix = np.divmod(np.arange(ny * nx), nx)
+    lag_m = np.hypot(iy[:, None] - iy[None, :], ix[:, None] - ix[None, :]) * cell_m
+    np.testing.assert_allclose(a @ a.T, np.exp(-lag_m / d_m), atol=1e-12)
 
 
 def test_embedding_spectrum_is_cached_and_read_only() -> None:

@@ -153,3 +153,46 @@ def test_site_nlos_fading_is_rayleigh_and_los_rician() -> None:
         assert p.mean() == pytest.approx(1.0, abs=0.05)
         assert (p**2).mean() == pytest.approx(expected_m4, rel=0.08)
     assert math.isfinite(float(np.concatenate(powers[False]).min()))
+
+
+def test_site_runs_keep_cell_terms_exact_and_shadowing_within_bound() -> None:
+    """The sensor walks a leg in runs (one floor cell; smooth terms linear between the run's
+    exact ends). Against the per-sample terms on a rough floor (an independent loss and LOS
+    per cell, σ = 8 dB shadowing at d_corr 6 m on 1 m nodes): the cell terms are exact (a
+    sample in a wrong cell would be off by dB), the shadowing within 0.05 dB (measured max
+    0.028 dB over 180 000 samples; docs/model.md §9)."""
+    from rfseek.radio.shadowing import unit_field
+
+    rng = np.random.default_rng(5)
+    loss = rng.uniform(0.0, 20.0, SHAPE)
+    los = rng.random(SHAPE) < 0.5
+    h, d_m = 1.0, 6.0
+    rho = np.array([math.exp(-h / 10.0), math.exp(-math.sqrt(2.0) * h / 10.0),
+                    math.exp(-h / d_m), math.exp(-math.sqrt(2.0) * h / d_m)])  # fmt: skip
+    shadow = np.ascontiguousarray(8.0 * unit_field(21, 31, h, d_m, rng))
+    site = Site(True, loss, los, CELL_M, 1.0, NO_GRID, shadow, np.zeros(2), h, rho)
+    channel, field = _channel()
+    errors = []
+    for _ in range(120):
+        kw = {
+            "start_m": (rng.uniform(1.0, 29.0), rng.uniform(1.0, 19.0)),
+            "heading_rad": rng.uniform(0.0, 2.0 * math.pi),
+            "speed_mps": 1.0, "window_s": 1.0, "source_m": (25.0, 15.0),
+        }  # fmt: skip
+        shaded = window_rss(channel, field, np.random.default_rng(0), site=site, **kw)
+        plain = window_rss(channel, field, np.random.default_rng(0), site=None, **kw)
+        x, y = shaded.x_m, shaded.y_m
+        fx, fy = x / CELL_M, y / CELL_M
+        ix = np.clip(fx.astype(np.int64), 0, SHAPE[1] - 1)
+        iy = np.clip(fy.astype(np.int64), 0, SHAPE[0] - 1)
+        cond = los[iy, ix]
+        exact = -loss[iy, ix] + np.array([
+            shadow_at(shadow, np.zeros(2), h, xi, yi, rho[0 if c else 2], rho[1 if c else 3])
+            for xi, yi, c in zip(x.tolist(), y.tolist(), cond.tolist(), strict=True)
+        ])  # fmt: skip
+        # positions within 1e-9 m of a cell edge may round into either cell
+        clear = (np.abs(fx - np.round(fx)) > 1e-9) & (np.abs(fy - np.round(fy)) > 1e-9)
+        errors.append(((shaded.samples_dbm - plain.samples_dbm) - exact)[clear])
+    err = np.abs(np.concatenate(errors))
+    assert err.size > 10_000
+    assert err.max() < 0.05

@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from .fading import anchor_phasors, phasor_power, rotate_and_power, step_rotors
 from .pathloss import pathloss_db_from_d2
-from .site import Site, diffuse_power, site_sample
+from .site import Site, run_cap, site_run
 
 __all__ = [
     "ANCHOR_BLOCK",
@@ -123,8 +123,14 @@ def sense_leg(
     depend on whether the samples are stored.
     A ``site`` (None: none) adds its gain [dB] to each sample (summed apart, or multiplied into
     the linear power) and, where its cell has no line of sight and the table is Rician, takes
-    the diffuse waves alone (``radio/site.py``); with None the arithmetic is the paper's.
+    the diffuse waves alone (``radio/site.py``), run by run (``_sense_leg_site``); with None
+    the loop below is the paper's, free of any site term.
     """
+    if site is not None:
+        return _sense_leg_site(
+            lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
+            source_x, source_y, x, y, dx, dy, n, linear, out, out_offset,
+        )  # fmt: skip
     store = out.shape[0] >= out_offset + n
     d2_min = lines[4]
     d2_cross, second_above = _second_line_region(lines)
@@ -133,17 +139,6 @@ def sense_leg(
     n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
     exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
     prod_p, log_p = 1.0, 0.0  # Π |h|² and its folded log10
-    # ``site`` is None (typed NoneType: numba prunes every ``site is not None`` branch and
-    # compiles the paper's loop unchanged) or a Site (its own specialisation).
-    site_sum = 0.0  # Σ of the site's gains [dB]
-    if site is not None:
-        mixture = site.k_plus_1 > 1.0 and generator == 1
-        k_plus_1 = site.k_plus_1
-        # The site's arrays, read out of the record once (not per sample: see site_sample).
-        loss_db, los_grid = site.loss_db, site.los
-        field_db, shadow_db = site.field_db, site.shadow_db
-        origin_m, shadow_rho = site.field_origin_m, site.shadow_rho
-        cell_m, field_cell_m = site.cell_m, site.field_cell_m
     for i in range(n):
         x += dx
         y += dy
@@ -153,35 +148,21 @@ def sense_leg(
             power = rotate_and_power(re, im, rot_re, rot_im)
             if generator == 2:
                 power = iid_power(iid_sigma, rng, re, im)
-        if site is not None:
-            gain_db, los = site_sample(
-                loss_db, los_grid, cell_m, field_db, shadow_db, origin_m, field_cell_m,
-                shadow_rho, x, y,
-            )  # fmt: skip
-            if mixture and not los:
-                power = diffuse_power(re, im, k_plus_1)
         power = max(power, POWER_FLOOR)
         ddx = x - source_x
         ddy = y - source_y
         d2 = ddx * ddx + ddy * ddy
         if store:
             sample = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
-            if site is not None:
-                sample += gain_db
             out[out_offset + i] = sample
         d2 = max(d2, d2_min)
         on_second = d2 > d2_cross if second_above else d2 < d2_cross
         if linear:
-            weighted = power
-            if site is not None:
-                weighted = power * 10.0 ** (gain_db / 10.0)
             if on_second:
-                lin2 += weighted * d2**exp2
+                lin2 += power * d2**exp2
             else:
-                lin1 += weighted * d2**exp1
+                lin1 += power * d2**exp1
         else:
-            if site is not None:
-                site_sum += gain_db
             prod_p, log_p = _fold_in(prod_p, log_p, power)
             if on_second:
                 n2 += 1
@@ -199,8 +180,136 @@ def sense_leg(
     if n2 > 0:
         acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
     acc += 10.0 * (log_p + math.log10(prod_p))
-    if site is not None:
-        acc += site_sum
+    return acc, x, y
+
+
+@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+def rotate_and_power_los(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    diffuse: bool,
+    k_plus_1: float,
+) -> float:
+    """``rotate_and_power``, or with ``diffuse`` the power of the diffuse waves alone (all but
+    the LOS wave, the last) times K + 1: Rayleigh fading of unit mean where LOS is blocked."""
+    sr = 0.0
+    si = 0.0
+    for m in range(re.shape[0]):
+        a = re[m]
+        b = im[m]
+        na = a * rot_re[m] - b * rot_im[m]
+        nb_ = a * rot_im[m] + b * rot_re[m]
+        re[m] = na
+        im[m] = nb_
+        sr += na
+        si += nb_
+    if diffuse:
+        m_last = re.shape[0] - 1
+        sr -= re[m_last]
+        si -= im[m_last]
+        return k_plus_1 * (sr * sr + si * si)
+    return sr * sr + si * si
+
+
+@nb.njit(cache=True, nogil=True)
+def _sense_leg_site(
+    lines: npt.NDArray[np.float64],
+    p_tx_dbm: float,
+    generator: int,
+    iid_sigma: float,
+    rng: np.random.Generator,
+    site: Site,
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    source_x: float,
+    source_y: float,
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    n: int,
+    linear: bool,
+    out: npt.NDArray[np.float64],
+    out_offset: int,
+) -> tuple[float, float, float]:
+    """``sense_leg`` with a site's terms, run by run (``radio/site.py``: ``site_run``): the
+    site's lookups happen once per run, and the sample loop inside a run does the paper's work
+    plus one multiply-add for the gain."""
+    store = out.shape[0] >= out_offset + n
+    d2_min = lines[4]
+    d2_cross, second_above = _second_line_region(lines)
+    n1, prod1, log1, lin1 = 0, 1.0, 0.0, 0.0
+    n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
+    exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
+    prod_p, log_p = 1.0, 0.0
+    site_sum = 0.0
+    mixture = site.k_plus_1 > 1.0 and generator == 1
+    k_plus_1 = site.k_plus_1
+    # The site's arrays, read out of the record once per leg (each read costs reference
+    # counting).
+    loss_db, los_grid, cell_m = site.loss_db, site.los, site.cell_m
+    field_db, shadow_db = site.field_db, site.shadow_db
+    origin_m, field_cell_m, shadow_rho = site.field_origin_m, site.field_cell_m, site.shadow_rho
+    cap = run_cap(field_db, shadow_db, field_cell_m, dx, dy, n)
+    i = 0
+    while i < n:
+        count, gain0_db, slope_db, los = site_run(
+            loss_db, los_grid, cell_m, field_db, shadow_db, origin_m, field_cell_m, shadow_rho,
+            x, y, dx, dy, min(cap, n - i),
+        )  # fmt: skip
+        diffuse = mixture and not los
+        for j in range(count):
+            x += dx
+            y += dy
+            gain_db = gain0_db + slope_db * j
+            if generator == 0:
+                power = 1.0
+            elif generator == 1:
+                power = rotate_and_power_los(re, im, rot_re, rot_im, diffuse, k_plus_1)
+            else:
+                rotate_and_power(re, im, rot_re, rot_im)
+                power = iid_power(iid_sigma, rng, re, im)
+            power = max(power, POWER_FLOOR)
+            ddx = x - source_x
+            ddy = y - source_y
+            d2 = ddx * ddx + ddy * ddy
+            if store:
+                out[out_offset + i + j] = (
+                    p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
+                    + gain_db
+                )  # fmt: skip
+            d2 = max(d2, d2_min)
+            on_second = d2 > d2_cross if second_above else d2 < d2_cross
+            if linear:
+                weighted = power * 10.0 ** (gain_db / 10.0)
+                if on_second:
+                    lin2 += weighted * d2**exp2
+                else:
+                    lin1 += weighted * d2**exp1
+            else:
+                site_sum += gain_db
+                prod_p, log_p = _fold_in(prod_p, log_p, power)
+                if on_second:
+                    n2 += 1
+                    prod2, log2 = _fold_in(prod2, log2, d2)
+                else:
+                    n1 += 1
+                    prod1, log1 = _fold_in(prod1, log1, d2)
+        i += count
+    if linear:
+        acc = 0.0
+        if n > 0:
+            acc = lin1 * 10.0 ** ((p_tx_dbm - lines[0]) / 10.0)
+            acc += lin2 * 10.0 ** ((p_tx_dbm - lines[2]) / 10.0)
+        return acc, x, y
+    acc = n1 * (p_tx_dbm - lines[0]) - lines[1] * (log1 + math.log10(prod1))
+    if n2 > 0:
+        acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
+    acc += 10.0 * (log_p + math.log10(prod_p)) + site_sum
     return acc, x, y
 
 

@@ -18,12 +18,19 @@ line PL(d) = a + b·log10(d²) (``pathloss.py``) the sensor adds, per sample at 
   (the LOS wave is the table's last column, ``fading.py``); where it is True the full
   Rician table.
 
+The sensor walks a straight leg in *runs* (``site_run``): consecutive samples in one floor
+cell and between the same node rows and columns, spanning at most ``RUN_NODE_FRACTION`` of
+the node spacing. The cell terms are constant over a run (exact); the smooth terms are
+evaluated exactly at its first and last sample and linearly in between — within 0.03 dB of
+the per-sample value for σ = 8 dB shadowing on a 1 m grid (docs/model.md §9).
+
 Every array of shape (0, 0) means "none", and a site with nothing active (``active`` False)
 leaves the sensor's arithmetic exactly as it was (the paper preset is bit-for-bit unchanged).
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numba as nb
@@ -38,9 +45,10 @@ __all__ = [
     "NO_RHO",
     "ORIGIN",
     "Site",
-    "diffuse_power",
     "no_site",
-    "site_sample",
+    "run_cap",
+    "site_run",
+    "smooth_gain_db",
 ]
 
 NO_GRID = np.zeros((0, 0), dtype=np.float64)  # "no field" (read-only)
@@ -75,55 +83,149 @@ def no_site() -> Site:
     return Site(False, NO_GRID, NO_MASK, 1.0, 1.0, NO_GRID, NO_GRID, ORIGIN, 1.0, NO_RHO)
 
 
+# A run spans at most this fraction of the node spacing (the smooth terms are linear in it).
+RUN_NODE_FRACTION = 0.125
+# Samples within this fraction of a step of a cell or node-cell edge end their run: each run
+# lies strictly inside its cells, whatever the rounding of the positions.
+EDGE_MARGIN_STEPS = 1e-6
+
+
 @nb.njit(cache=True, nogil=True, inline="always")
-def site_sample(
+def _stay(x: float, dx: float, lo: float, hi: float, cap: int) -> int:
+    """How many of the samples x + k·dx, k = 1..cap, lie in [lo, hi) in a row (≥ 1: the first
+    is inside by construction); samples within ``EDGE_MARGIN_STEPS`` of an edge end the run."""
+    if dx > 0.0:
+        r = (hi - x) / dx  # inside while k < r
+        if r - EDGE_MARGIN_STEPS > cap:
+            return cap
+        return max(1, math.ceil(r - EDGE_MARGIN_STEPS) - 1)
+    if dx < 0.0:
+        r = (x - lo) / -dx  # inside while k ≤ r
+        if r - EDGE_MARGIN_STEPS >= cap:
+            return cap
+        return max(1, math.floor(r - EDGE_MARGIN_STEPS))
+    return cap
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _cell_span(f: float, n: int) -> tuple[int, float, float]:
+    """Floor cell of grid coordinate ``f`` (= x / cell) on an axis of ``n`` cells, and its
+    extent [lo, hi) in cells (the edge cells reach to ∓inf: positions are clamped)."""
+    k = min(int(f), n - 1) if f > 0.0 else 0
+    lo = k * 1.0 if k > 0 else -math.inf
+    hi = k + 1.0 if k < n - 1 else math.inf
+    return k, lo, hi
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _node_span(f: float, n: int) -> tuple[float, float]:
+    """Extent [lo, hi) in node units of the stretch of the node axis (``n`` nodes) that holds
+    grid coordinate ``f``: between two nodes, or beyond an edge node (clamped, constant)."""
+    if n <= 1:
+        return -math.inf, math.inf
+    if f < 0.0:
+        return -math.inf, 0.0
+    if f >= n - 1.0:
+        return n - 1.0, math.inf
+    k = int(f)
+    return k * 1.0, k + 1.0
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def smooth_gain_db(
+    field_db: npt.NDArray[np.float64],
+    shadow_db: npt.NDArray[np.float64],
+    origin_m: npt.NDArray[np.float64],
+    field_cell_m: float,
+    rho_side: float,
+    rho_diag: float,
+    x: float,
+    y: float,
+) -> float:
+    """The smooth terms at (x, y) [dB]: the static field plus the shadowing (its
+    renormalisation's neighbour correlations ``rho_side``/``rho_diag`` of the condition)."""
+    gain = 0.0
+    if field_db.shape[0] > 0:
+        gain += shadow_at(field_db, origin_m, field_cell_m, x, y, 1.0, 1.0)
+    if shadow_db.shape[0] > 0:
+        gain += shadow_at(shadow_db, origin_m, field_cell_m, x, y, rho_side, rho_diag)
+    return gain
+
+
+@nb.njit(cache=True, nogil=True)
+def run_cap(
+    field_db: npt.NDArray[np.float64],
+    shadow_db: npt.NDArray[np.float64],
+    field_cell_m: float,
+    dx: float,
+    dy: float,
+    n: int,
+) -> int:
+    """Most samples one run may hold on a leg of ``n`` steps (dx, dy) [m]: a run spans at most
+    ``RUN_NODE_FRACTION`` of the node spacing (no limit without smooth terms or when hovering)."""
+    step_m = math.hypot(dx, dy)
+    if step_m == 0.0 or (field_db.shape[0] == 0 and shadow_db.shape[0] == 0):
+        return max(n, 1)
+    return max(1, int(RUN_NODE_FRACTION * field_cell_m / step_m))
+
+
+@nb.njit(cache=True, nogil=True)
+def site_run(
     loss_db: npt.NDArray[np.float64],
     los_grid: npt.NDArray[np.bool_],
     cell_m: float,
     field_db: npt.NDArray[np.float64],
     shadow_db: npt.NDArray[np.float64],
     origin_m: npt.NDArray[np.float64],
-    field_cell_m: float,
-    shadow_rho: npt.NDArray[np.float64],
+    h: float,
+    rho: npt.NDArray[np.float64],
     x: float,
     y: float,
-) -> tuple[float, bool]:
-    """(gain [dB] the site adds at (x, y), geometric LOS there) — gain = −loss + field + shadow.
+    dx: float,
+    dy: float,
+    cap: int,
+) -> tuple[int, float, float, bool]:
+    """The next run of samples x + k·dx, y + k·dy (k = 1..count ≤ ``cap``) on a straight leg:
+    (count, gain [dB] at k = 1, its change per sample [dB], geometric LOS of the run).
 
-    Takes a ``Site``'s fields one by one: the caller unpacks them once, outside its sample
-    loop (reading an array out of a NamedTuple inside a loop costs reference counting,
-    ~0.1 µs a sample).
+    A run lies in one floor cell (one ``loss_db`` and ``los``: exact) and between the same
+    node rows and columns of the smooth grids; there the smooth terms are evaluated exactly at
+    the run's first and last sample and linearly in between (docs/model.md §9). Takes a
+    ``Site``'s fields one by one (the caller reads them out of the record once per leg).
     """
+    x1 = x + dx
+    y1 = y + dy
+    count = cap
     gain = 0.0
     los = True
-    if loss_db.shape[0] > 0:  # the cell fields: loss_db and los, of the floor's shape
+    if loss_db.shape[0] > 0:
         ny, nx = loss_db.shape
-        fx = x / cell_m
-        fy = y / cell_m
-        ix = min(int(fx), nx - 1) if fx > 0.0 else 0
-        iy = min(int(fy), ny - 1) if fy > 0.0 else 0
+        ix, lo_x, hi_x = _cell_span(x1 / cell_m, nx)
+        iy, lo_y, hi_y = _cell_span(y1 / cell_m, ny)
         gain -= loss_db[iy, ix]
         los = los_grid[iy, ix]
-    if field_db.shape[0] > 0:
-        gain += shadow_at(field_db, origin_m, field_cell_m, x, y, 1.0, 1.0)
-    if shadow_db.shape[0] > 0:
-        k = 0 if los else 2
-        gain += shadow_at(shadow_db, origin_m, field_cell_m, x, y, shadow_rho[k], shadow_rho[k + 1])
-    return gain, los
-
-
-@nb.njit(cache=True, nogil=True)
-def diffuse_power(
-    re: npt.NDArray[np.float64], im: npt.NDArray[np.float64], k_plus_1: float
-) -> float:
-    """|h|² of the diffuse waves alone (all but the last, the LOS wave), times K + 1.
-
-    The diffuse waves carry 1/(K + 1) of the Rician table's power, so the product has unit
-    mean: Rayleigh fading where the LOS path is blocked.
-    """
-    sr = 0.0
-    si = 0.0
-    for m in range(re.shape[0] - 1):
-        sr += re[m]
-        si += im[m]
-    return k_plus_1 * (sr * sr + si * si)
+        count = min(
+            count,
+            _stay(x, dx, lo_x * cell_m, hi_x * cell_m, cap),
+            _stay(y, dy, lo_y * cell_m, hi_y * cell_m, cap),
+        )
+    if field_db.shape[0] == 0 and shadow_db.shape[0] == 0:
+        return count, gain, 0.0, los
+    grid = shadow_db if shadow_db.shape[0] > 0 else field_db
+    my, mx = grid.shape
+    lo_x, hi_x = _node_span((x1 - origin_m[0]) / h, mx)
+    lo_y, hi_y = _node_span((y1 - origin_m[1]) / h, my)
+    count = min(
+        count,
+        _stay(x, dx, origin_m[0] + lo_x * h, origin_m[0] + hi_x * h, cap),
+        _stay(y, dy, origin_m[1] + lo_y * h, origin_m[1] + hi_y * h, cap),
+    )
+    k = 0 if los else 2
+    first = smooth_gain_db(field_db, shadow_db, origin_m, h, rho[k], rho[k + 1], x1, y1)
+    slope = 0.0
+    if count > 1:
+        last = smooth_gain_db(
+            field_db, shadow_db, origin_m, h, rho[k], rho[k + 1], x + count * dx, y + count * dy
+        )
+        slope = (last - first) / (count - 1)
+    return count, gain + first, slope, los
