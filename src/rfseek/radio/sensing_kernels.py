@@ -17,7 +17,8 @@ import numpy.typing as npt
 
 from .fading import anchor_phasors, phasor_power, rotate_and_power, step_rotors
 from .pathloss import pathloss_db_from_d2
-from .site import Site, run_cap, site_run
+from .shadowing import node_pair, renormalised_bilinear
+from .site import Site, cell_run, node_run, run_cap
 
 __all__ = [
     "ANCHOR_BLOCK",
@@ -249,18 +250,56 @@ def _sense_leg_site(
     site_sum = 0.0
     mixture = site.k_plus_1 > 1.0 and generator == 1
     k_plus_1 = site.k_plus_1
-    # The site's arrays, read out of the record once per leg (each read costs reference
-    # counting).
+    # The site's arrays, read out of the record once per leg, and looked up here, not in
+    # helpers: a compiled call taking arrays costs reference counting, ~0.1 µs.
     loss_db, los_grid, cell_m = site.loss_db, site.los, site.cell_m
     field_db, shadow_db = site.field_db, site.shadow_db
-    origin_m, field_cell_m, shadow_rho = site.field_origin_m, site.field_cell_m, site.shadow_rho
-    cap = run_cap(field_db, shadow_db, field_cell_m, dx, dy, n)
+    origin_m, h, rho = site.field_origin_m, site.field_cell_m, site.shadow_rho
+    has_cells = loss_db.shape[0] > 0
+    has_field = field_db.shape[0] > 0
+    has_shadow = shadow_db.shape[0] > 0
+    ny, nx = loss_db.shape
+    my, mx = shadow_db.shape if has_shadow else field_db.shape
+    ox, oy = origin_m[0], origin_m[1]
+    cap = run_cap(has_field or has_shadow, h, dx, dy, n)
     i = 0
     while i < n:
-        count, gain0_db, slope_db, los = site_run(
-            loss_db, los_grid, cell_m, field_db, shadow_db, origin_m, field_cell_m, shadow_rho,
-            x, y, dx, dy, min(cap, n - i),
-        )  # fmt: skip
+        # The next run (radio/site.py): its cell terms, and its smooth terms exactly at its
+        # first and last sample.
+        count = min(cap, n - i)
+        gain0_db = 0.0
+        los = True
+        if has_cells:
+            ix, count_x = cell_run(x, dx, cell_m, nx, count)
+            iy, count_y = cell_run(y, dy, cell_m, ny, count)
+            count = min(count, count_x, count_y)
+            gain0_db -= loss_db[iy, ix]
+            los = los_grid[iy, ix]
+        slope_db = 0.0
+        if has_field or has_shadow:
+            count = min(count, node_run(x, dx, ox, h, mx, count), node_run(y, dy, oy, h, my, count))
+            rho_side, rho_diag = (rho[0], rho[1]) if los else (rho[2], rho[3])
+            first = 0.0
+            for end in range(2 if count > 1 else 1):
+                k = 1 if end == 0 else count
+                j0, j1, tx = node_pair((x + k * dx - ox) / h, mx)
+                i0, i1, ty = node_pair((y + k * dy - oy) / h, my)
+                value = 0.0
+                if has_field:
+                    value += renormalised_bilinear(
+                        field_db[i0, j0], field_db[i0, j1], field_db[i1, j0], field_db[i1, j1],
+                        tx, ty, 1.0, 1.0,
+                    )  # fmt: skip
+                if has_shadow:
+                    value += renormalised_bilinear(
+                        shadow_db[i0, j0], shadow_db[i0, j1], shadow_db[i1, j0],
+                        shadow_db[i1, j1], tx, ty, rho_side, rho_diag,
+                    )  # fmt: skip
+                if end == 0:
+                    first = value
+                else:
+                    slope_db = (value - first) / (count - 1)
+            gain0_db += first
         diffuse = mixture and not los
         for j in range(count):
             x += dx

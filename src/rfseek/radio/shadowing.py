@@ -265,6 +265,46 @@ def draw_shadowing(
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
+def node_pair(f: float, n: int) -> tuple[int, int, float]:
+    """Nodes (k, k1) either side of grid coordinate ``f`` on an axis of ``n`` nodes and the
+    fraction t past k: k1 = k + 1 (k = n − 2 at the far edge; k = k1 = 0 for one node), f
+    clamped to [0, n − 1] (beyond the grid the edge value holds)."""
+    f = min(max(f, 0.0), n - 1.0)
+    k = min(int(f), n - 2) if n > 1 else 0
+    return k, (k + 1 if n > 1 else k), f - k
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def renormalised_bilinear(
+    f00: float,
+    f01: float,
+    f10: float,
+    f11: float,
+    tx: float,
+    ty: float,
+    rho_side: float,
+    rho_diag: float,
+) -> float:
+    """Bilinear combination of the four nodes (f_ij: row i, column j) at fractions (tx, ty),
+    divided by its standard deviation for unit-variance nodes with side/diagonal correlations
+    ``rho_side``/``rho_diag`` (1 and 1: plain bilinear)."""
+    w00 = (1.0 - tx) * (1.0 - ty)
+    w01 = tx * (1.0 - ty)
+    w10 = (1.0 - tx) * ty
+    w11 = tx * ty
+    v = w00 * f00 + w01 * f01 + w10 * f10 + w11 * f11
+    var = (
+        w00 * w00
+        + w01 * w01
+        + w10 * w10
+        + w11 * w11
+        + 2.0 * rho_side * (w00 * w01 + w10 * w11 + w00 * w10 + w01 * w11)
+        + 2.0 * rho_diag * (w00 * w11 + w01 * w10)
+    )
+    return v / math.sqrt(var)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
 def shadow_at(
     field: npt.NDArray[np.float64],
     origin: npt.NDArray[np.float64],
@@ -280,27 +320,8 @@ def shadow_at(
     1 and 1 give plain bilinear interpolation. Outside the grid the nearest edge value is used.
     """
     ny, nx = field.shape
-    fx = (x - origin[0]) / cell
-    fy = (y - origin[1]) / cell
-    fx = min(max(fx, 0.0), nx - 1.0)
-    fy = min(max(fy, 0.0), ny - 1.0)
-    j = min(int(fx), nx - 2) if nx > 1 else 0
-    i = min(int(fy), ny - 2) if ny > 1 else 0
-    tx = fx - j
-    ty = fy - i
-    j1 = j + 1 if nx > 1 else j
-    i1 = i + 1 if ny > 1 else i
-    w00 = (1.0 - tx) * (1.0 - ty)
-    w01 = tx * (1.0 - ty)
-    w10 = (1.0 - tx) * ty
-    w11 = tx * ty
-    v = w00 * field[i, j] + w01 * field[i, j1] + w10 * field[i1, j] + w11 * field[i1, j1]
-    var = (
-        w00 * w00
-        + w01 * w01
-        + w10 * w10
-        + w11 * w11
-        + 2.0 * rho_side * (w00 * w01 + w10 * w11 + w00 * w10 + w01 * w11)
-        + 2.0 * rho_diag * (w00 * w11 + w01 * w10)
+    j, j1, tx = node_pair((x - origin[0]) / cell, nx)
+    i, i1, ty = node_pair((y - origin[1]) / cell, ny)
+    return renormalised_bilinear(
+        field[i, j], field[i, j1], field[i1, j], field[i1, j1], tx, ty, rho_side, rho_diag
     )
-    return v / math.sqrt(var)

@@ -18,14 +18,12 @@ line PL(d) = a + b·log10(d²) (``pathloss.py``) the sensor adds, per sample at 
   (the LOS wave is the table's last column, ``fading.py``); where it is True the full
   Rician table.
 
-The sensor walks a straight leg in *runs* (``site_run``): consecutive samples in one floor
-cell and between the same node rows and columns, spanning at most ``RUN_NODE_FRACTION`` of
-the node spacing. The cell terms are constant over a run (exact); the smooth terms are
-evaluated exactly at its first and last sample and linearly in between — within 0.03 dB of
-the per-sample value for σ = 8 dB shadowing on a 1 m grid (docs/model.md §9).
-
-Every array of shape (0, 0) means "none", and a site with nothing active (``active`` False)
-leaves the sensor's arithmetic exactly as it was (the paper preset is bit-for-bit unchanged).
+The sensor walks a straight leg in *runs* (``cell_run``, ``node_run``; the loop is
+``sensing_kernels._sense_leg_site``): consecutive samples in one floor cell and between the
+same node rows and columns, spanning at most ``RUN_NODE_FRACTION`` of the node spacing. The
+cell terms are constant over a run (exact); the smooth terms are evaluated exactly at its
+first and last sample and linearly in between — within 0.03 dB of the per-sample value for
+σ = 8 dB shadowing on a 1 m grid (docs/model.md §9.6).
 """
 
 from __future__ import annotations
@@ -37,18 +35,16 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .shadowing import shadow_at
-
 __all__ = [
     "NO_GRID",
     "NO_MASK",
     "NO_RHO",
     "ORIGIN",
     "Site",
+    "cell_run",
     "no_site",
+    "node_run",
     "run_cap",
-    "site_run",
-    "smooth_gain_db",
 ]
 
 NO_GRID = np.zeros((0, 0), dtype=np.float64)  # "no field" (read-only)
@@ -132,100 +128,27 @@ def _node_span(f: float, n: int) -> tuple[float, float]:
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def smooth_gain_db(
-    field_db: npt.NDArray[np.float64],
-    shadow_db: npt.NDArray[np.float64],
-    origin_m: npt.NDArray[np.float64],
-    field_cell_m: float,
-    rho_side: float,
-    rho_diag: float,
-    x: float,
-    y: float,
-) -> float:
-    """The smooth terms at (x, y) [dB]: the static field plus the shadowing (its
-    renormalisation's neighbour correlations ``rho_side``/``rho_diag`` of the condition)."""
-    gain = 0.0
-    if field_db.shape[0] > 0:
-        gain += shadow_at(field_db, origin_m, field_cell_m, x, y, 1.0, 1.0)
-    if shadow_db.shape[0] > 0:
-        gain += shadow_at(shadow_db, origin_m, field_cell_m, x, y, rho_side, rho_diag)
-    return gain
-
-
-@nb.njit(cache=True, nogil=True)
-def run_cap(
-    field_db: npt.NDArray[np.float64],
-    shadow_db: npt.NDArray[np.float64],
-    field_cell_m: float,
-    dx: float,
-    dy: float,
-    n: int,
-) -> int:
+def run_cap(smooth: bool, field_cell_m: float, dx: float, dy: float, n: int) -> int:
     """Most samples one run may hold on a leg of ``n`` steps (dx, dy) [m]: a run spans at most
-    ``RUN_NODE_FRACTION`` of the node spacing (no limit without smooth terms or when hovering)."""
+    ``RUN_NODE_FRACTION`` of the node spacing when there are ``smooth`` terms (no limit
+    without, or when hovering)."""
     step_m = math.hypot(dx, dy)
-    if step_m == 0.0 or (field_db.shape[0] == 0 and shadow_db.shape[0] == 0):
+    if step_m == 0.0 or not smooth:
         return max(n, 1)
     return max(1, int(RUN_NODE_FRACTION * field_cell_m / step_m))
 
 
-@nb.njit(cache=True, nogil=True)
-def site_run(
-    loss_db: npt.NDArray[np.float64],
-    los_grid: npt.NDArray[np.bool_],
-    cell_m: float,
-    field_db: npt.NDArray[np.float64],
-    shadow_db: npt.NDArray[np.float64],
-    origin_m: npt.NDArray[np.float64],
-    h: float,
-    rho: npt.NDArray[np.float64],
-    x: float,
-    y: float,
-    dx: float,
-    dy: float,
-    cap: int,
-) -> tuple[int, float, float, bool]:
-    """The next run of samples x + k·dx, y + k·dy (k = 1..count ≤ ``cap``) on a straight leg:
-    (count, gain [dB] at k = 1, its change per sample [dB], geometric LOS of the run).
+@nb.njit(cache=True, nogil=True, inline="always")
+def cell_run(x: float, dx: float, cell_m: float, n_cells: int, cap: int) -> tuple[int, int]:
+    """(floor cell of the sample x + dx on an axis of ``n_cells`` cells of ``cell_m``, how many
+    of the samples x + k·dx, k = 1..cap, stay in it in a row)."""
+    k, lo, hi = _cell_span((x + dx) / cell_m, n_cells)
+    return k, _stay(x, dx, lo * cell_m, hi * cell_m, cap)
 
-    A run lies in one floor cell (one ``loss_db`` and ``los``: exact) and between the same
-    node rows and columns of the smooth grids; there the smooth terms are evaluated exactly at
-    the run's first and last sample and linearly in between (docs/model.md §9). Takes a
-    ``Site``'s fields one by one (the caller reads them out of the record once per leg).
-    """
-    x1 = x + dx
-    y1 = y + dy
-    count = cap
-    gain = 0.0
-    los = True
-    if loss_db.shape[0] > 0:
-        ny, nx = loss_db.shape
-        ix, lo_x, hi_x = _cell_span(x1 / cell_m, nx)
-        iy, lo_y, hi_y = _cell_span(y1 / cell_m, ny)
-        gain -= loss_db[iy, ix]
-        los = los_grid[iy, ix]
-        count = min(
-            count,
-            _stay(x, dx, lo_x * cell_m, hi_x * cell_m, cap),
-            _stay(y, dy, lo_y * cell_m, hi_y * cell_m, cap),
-        )
-    if field_db.shape[0] == 0 and shadow_db.shape[0] == 0:
-        return count, gain, 0.0, los
-    grid = shadow_db if shadow_db.shape[0] > 0 else field_db
-    my, mx = grid.shape
-    lo_x, hi_x = _node_span((x1 - origin_m[0]) / h, mx)
-    lo_y, hi_y = _node_span((y1 - origin_m[1]) / h, my)
-    count = min(
-        count,
-        _stay(x, dx, origin_m[0] + lo_x * h, origin_m[0] + hi_x * h, cap),
-        _stay(y, dy, origin_m[1] + lo_y * h, origin_m[1] + hi_y * h, cap),
-    )
-    k = 0 if los else 2
-    first = smooth_gain_db(field_db, shadow_db, origin_m, h, rho[k], rho[k + 1], x1, y1)
-    slope = 0.0
-    if count > 1:
-        last = smooth_gain_db(
-            field_db, shadow_db, origin_m, h, rho[k], rho[k + 1], x + count * dx, y + count * dy
-        )
-        slope = (last - first) / (count - 1)
-    return count, gain + first, slope, los
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def node_run(x: float, dx: float, origin_m: float, h: float, n_nodes: int, cap: int) -> int:
+    """How many of the samples x + k·dx, k = 1..cap, stay in a row between the node lines
+    (spacing ``h``, first node at ``origin_m``, ``n_nodes`` nodes) that hold the first."""
+    lo, hi = _node_span((x + dx - origin_m) / h, n_nodes)
+    return _stay(x, dx, origin_m + lo * h, origin_m + hi * h, cap)
