@@ -18,10 +18,7 @@ import pytest
 
 from rfseek.radio import Channel, Fading, PathLoss
 from rfseek.radio.fading import anchor_phasors, rotate_and_power, step_rotors
-from rfseek.radio.sensing import rss_line, sense_window
-from rfseek.radio.site import no_site
-
-NO_SITE = no_site()
+from rfseek.radio.sensing import Sensor, rss_line, sense_window, sensor_of
 
 N_REALISATIONS = 64
 N_STEPS = 100_000
@@ -51,29 +48,23 @@ def fading_batch(
 
 @nb.njit(cache=False, nogil=True)
 def windows_batch(
-    lines: npt.NDArray[np.float64],
-    generator: int,
-    iid_sigma: float,
-    temporal: bool,
+    sensor: Sensor,
     table: npt.NDArray[np.float64],
     rng: np.random.Generator,
-    re: npt.NDArray[np.float64],
-    im: npt.NDArray[np.float64],
-    rot_re: npt.NDArray[np.float64],
-    rot_im: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
     n_windows: int,
     n: int,
-    linear: bool,
 ) -> float:
-    """Consecutive 1 s epochs at 1 m/s, changing heading by 45° each time, as an episode does."""
+    """Consecutive 1 s epochs at 1 m/s, changing heading by 45° each time, as an episode does
+    (the paper's channel: no site)."""
     out = np.empty(0)
     x, y, acc = 2.0, 2.0, 0.0
     for w in range(n_windows):
         heading = (w % 8) * math.pi / 4.0
         ux, uy = math.cos(heading), math.sin(heading)
         acc += sense_window(
-            lines, 0.0, generator, iid_sigma, temporal, table, rng, NO_SITE, re, im, rot_re, rot_im,
-            117.75, 72.75, x, y, float(w), ux, uy, 1.0, 1.0, 1.0, n, linear, out,
+            sensor, table, rng, None, scratch, 117.75, 72.75, x, y, float(w), ux, uy, 1.0, 1.0,
+            1.0, n, out,
         )  # fmt: skip
         x += ux
         y += uy
@@ -111,16 +102,12 @@ def test_bench_sense_window_end_to_end(benchmark: Any, average: str, model: str)
     n = channel.samples_per_window(1.0)  # T_S = 1 s at f_rss = 100 Hz: 100 samples
     rng = np.random.default_rng(0)
     field = channel.fading.draw(rng)
-    bufs = _buffers(field.table.shape[1])
     args: tuple[Any, ...] = (
-        channel.pathloss.lines, field.generator_code, field.iid_sigma, field.temporal,
-        field.table, rng, *bufs,
+        sensor_of(channel, field), field.table, rng, np.empty((4, field.table.shape[1])),
     )  # fmt: skip
     n_windows = 20_000
-    windows_batch(*args, 10, n, average == "linear")  # type: ignore[call-arg]
-    benchmark.pedantic(
-        windows_batch, args=(*args, n_windows, n, average == "linear"), rounds=10, warmup_rounds=1
-    )
+    windows_batch(*args, 10, n)
+    benchmark.pedantic(windows_batch, args=(*args, n_windows, n), rounds=10, warmup_rounds=1)
     benchmark.extra_info.update(
         window_s=1.0,
         sample_rate_hz=100.0,

@@ -27,7 +27,7 @@ import pytest
 from scipy import special, stats
 
 from rfseek.radio import Channel, Fading, PathLoss
-from rfseek.radio.sensing import rss_line, sense_window
+from rfseek.radio.sensing import rss_line, sense_window, sensor_of
 from rfseek.radio.site import no_site
 
 N = 32
@@ -223,8 +223,8 @@ def test_fading_window_average_bias_of_independent_samples(average: str) -> None
     channel = Channel(fading=fad, sample_rate_hz=100.0, average=average)
     rng = np.random.default_rng(11)
     field = fad.draw(rng)
-    m = field.table.shape[1]
-    re, im, rot_re, rot_im = (np.empty(m) for _ in range(4))
+    sensor = sensor_of(channel, field)
+    scratch = np.empty((4, field.table.shape[1]))
     source, uav = (0.0, 0.0), (20.0, 0.0)
     no_fading_dbm = channel.p_tx_dbm - float(channel.pathloss.loss_db(20.0))
     for k in (1, 2, 5, 20, 100):
@@ -233,10 +233,8 @@ def test_fading_window_average_bias_of_independent_samples(average: str) -> None
         n_windows = max(60_000 // k, 4000)  # spread of the mean ≤ 0.025 dB at every K
         means = np.array([
             sense_window(
-                channel.pathloss.lines, channel.p_tx_dbm, field.generator_code, field.iid_sigma,
-                False, field.table, rng, no_site(), re, im, rot_re, rot_im, *source, *uav, 0.0,
-                1.0, 0.0,
-                0.0, 1.0, window_s, k, average == "linear", np.empty(0),
+                sensor, field.table, rng, no_site(), scratch, *source, *uav, 0.0, 1.0, 0.0,
+                0.0, 1.0, window_s, k, np.empty(0),
             )
             for _ in range(n_windows)
         ])  # fmt: skip

@@ -30,6 +30,7 @@ from rfseek.radio.sensing import (
     rss_line,
     sense_leg,
     sense_window,
+    sensor_of,
 )
 from rfseek.radio.site import no_site
 
@@ -196,11 +197,10 @@ def test_sensing_linear_average_is_the_db_of_the_mean_power() -> None:
 
 
 def _kernel_args(channel: Channel, field: FadingField) -> tuple[Any, ...]:
-    m = field.table.shape[1]
+    """sense_window's leading arguments: (sensor, table, rng, site, scratch)."""
     return (
-        channel.pathloss.lines, channel.p_tx_dbm, field.generator_code, field.iid_sigma,
-        field.temporal, field.table, np.random.default_rng(0), no_site(),
-        *(np.empty(m) for _ in range(4)),
+        sensor_of(channel, field), field.table, np.random.default_rng(0), no_site(),
+        np.empty((4, field.table.shape[1])),
     )  # fmt: skip
 
 
@@ -209,10 +209,10 @@ def _kernel_args(channel: Channel, field: FadingField) -> tuple[Any, ...]:
 def test_sensing_window_mean_does_not_depend_on_keeping_the_samples(
     model: str, linear: bool
 ) -> None:
-    channel, field = make(model=model, seed=10)
-    geometry = (-20.0, 14.0, 12.0, -5.0, 7.5, 0.6, -0.8, 2.0, 2.0, 1.0, 100, linear)
-    kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(100))  # type: ignore[call-arg]
-    not_kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(0))  # type: ignore[call-arg]
+    channel, field = make(model=model, seed=10, average="linear" if linear else "db")
+    geometry = (-20.0, 14.0, 12.0, -5.0, 7.5, 0.6, -0.8, 2.0, 2.0, 1.0, 100)
+    kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(100))
+    not_kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(0))
     assert kept == not_kept
 
 
@@ -220,17 +220,16 @@ def test_sensing_window_mean_does_not_depend_on_keeping_the_samples(
 def test_sensing_long_leg_folds_products_without_losing_accuracy(model: str) -> None:
     """200 000 samples in one leg, passing within the 1 m clamp of the source."""
     channel, field = make(model=model, seed=11)
-    args = _kernel_args(channel, field)
+    sensor, table, rng, site, scratch = _kernel_args(channel, field)
+    re, im, rot_re, rot_im = scratch
     n, step = 200_000, 0.0005
-    (lines, p_tx, gen, sigma, _, table, rng, site, re, im, rot_re, rot_im) = args
     x0, y0 = -50.0, 0.3
     anchor_phasors(table, x0, y0, re, im)
     step_rotors(table, step, 0.0, rot_re, rot_im)
     out = np.empty(n)
     total, x_end, _ = sense_leg(
-        lines, p_tx, gen, sigma, rng, site, re, im, rot_re, rot_im, 0.0, 0.0, x0, y0, step,
-        0.0, n,
-        False, out, 0,
+        sensor.lines, sensor.p_tx_dbm, sensor.generator, sensor.iid_sigma, rng, site, re, im,
+        rot_re, rot_im, 0.0, 0.0, x0, y0, step, 0.0, n, False, out, 0,
     )  # fmt: skip
     assert x_end == pytest.approx(x0 + n * step)
     x = x0 + step * np.arange(1, n + 1)

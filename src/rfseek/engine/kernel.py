@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
-from rfseek.radio.sensing import sense_window
+from rfseek.radio.sensing import Sensor, sense_window
 from rfseek.radio.site import Site
 from rfseek.world.geometry import (
     HEADING_UX,
@@ -154,11 +154,12 @@ def epoch(
     a, flown, redraws = resolve_heading(p, x, y, chosen, rng)
     ux = HEADING_UX[a]
     uy = HEADING_UY[a]
+    sensor = Sensor(
+        p.pathloss_lines, p.p_tx_dbm, p.generator, p.iid_sigma, p.temporal, p.linear_average
+    )
     mean = sense_window(
-        p.pathloss_lines, p.p_tx_dbm, p.generator, p.iid_sigma, p.temporal, table, rng,
-        site, scratch[0], scratch[1], scratch[2], scratch[3],
-        p.source_x_m, p.source_y_m, x, y, t_s, ux, uy, flown, p.speed_mps, p.window_s,
-        p.n_samples, p.linear_average, samples_out,
+        sensor, table, rng, site, scratch, p.source_x_m, p.source_y_m, x, y, t_s, ux, uy, flown,
+        p.speed_mps, p.window_s, p.n_samples, samples_out,
     )  # fmt: skip
     min_d2 = closest_sample_d2(p, x, y, ux, uy, flown)
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2

@@ -41,6 +41,7 @@ from .sensing_kernels import (
     POWER_FLOOR,
     PRODUCT_MAX,
     PRODUCT_MIN,
+    Sensor,
     iid_power,
     sense_leg,
     sense_line,
@@ -59,6 +60,7 @@ __all__ = [
     "PRODUCT_MIN",
     "Channel",
     "LineTrace",
+    "Sensor",
     "WindowReading",
     "average_window",
     "iid_power",
@@ -67,8 +69,17 @@ __all__ = [
     "sense_leg",
     "sense_line",
     "sense_window",
+    "sensor_of",
     "window_rss",
 ]
+
+
+def sensor_of(channel: Channel, fading_field: FadingField) -> Sensor:
+    """The kernels' sensing record of ``channel`` with one drawn fading field."""
+    return Sensor(
+        channel.pathloss.lines, float(channel.p_tx_dbm), fading_field.generator_code,
+        fading_field.iid_sigma, fading_field.temporal, channel.average == "linear",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -121,16 +132,13 @@ def window_rss(
         raise ConfigError(f"flown_m must be >= 0 [m], got {flown_m!r}")
     length = min(length, speed_mps * window_s)
     ux, uy = math.cos(heading_rad), math.sin(heading_rad)
-    m = fading_field.table.shape[1]
-    re, im, rot_re, rot_im = (np.empty(m) for _ in range(4))
+    scratch = np.empty((4, fading_field.table.shape[1]))
     out = np.empty(n)
     mean = sense_window(
-        channel.pathloss.lines, channel.p_tx_dbm, fading_field.generator_code,
-        fading_field.iid_sigma, fading_field.temporal, fading_field.table, rng,
-        site if site is not None and site.active else None, re, im, rot_re, rot_im,
+        sensor_of(channel, fading_field), fading_field.table, rng,
+        site if site is not None and site.active else None, scratch,
         float(source_m[0]), float(source_m[1]),
-        float(start_m[0]), float(start_m[1]), t0_s, ux, uy, length, speed_mps, window_s, n,
-        channel.average == "linear", out,
+        float(start_m[0]), float(start_m[1]), t0_s, ux, uy, length, speed_mps, window_s, n, out,
     )  # fmt: skip
     elapsed = window_s * np.arange(1, n + 1) / n  # (n,) [s] since t0
     along = np.minimum(speed_mps * elapsed, length)
@@ -245,12 +253,10 @@ def rss_line(
     ux, uy = math.cos(heading_rad), math.sin(heading_rad)
     x0, y0 = float(start_m[0]), float(start_m[1])
     sx, sy = float(source_m[0]), float(source_m[1])
-    m = fading_field.table.shape[1]
-    re, im, rot_re, rot_im = (np.empty(m) for _ in range(4))
+    scratch = np.empty((4, fading_field.table.shape[1]))
     pathloss_db, fading_db = np.empty(n), np.empty(n)
     sense_line(
-        channel.pathloss.lines, fading_field.generator_code, fading_field.iid_sigma,
-        fading_field.temporal, fading_field.table, rng, re, im, rot_re, rot_im, sx, sy,
+        sensor_of(channel, fading_field), fading_field.table, rng, scratch, sx, sy,
         x0, y0, ux, uy, float(speed_mps), float(t0_s), channel.sample_rate_hz, first,
         int(block), pathloss_db, fading_db,
     )  # fmt: skip

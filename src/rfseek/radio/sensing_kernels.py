@@ -10,6 +10,7 @@ the Gymnasium env and the trace command; ``sense_window`` is one decision epoch 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -23,11 +24,24 @@ from .site import Site, cell_run, node_run, run_cap
 __all__ = [
     "ANCHOR_BLOCK",
     "POWER_FLOOR",
+    "Sensor",
     "iid_power",
     "sense_leg",
     "sense_line",
     "sense_window",
 ]
+
+
+class Sensor(NamedTuple):
+    """The channel's sensing constants, the kernels' one record for them (``sensor_of``)."""
+
+    lines: npt.NDArray[np.float64]  # the distance line(s): PathLoss.lines
+    p_tx_dbm: float
+    generator: int  # FadingField.generator_code
+    iid_sigma: float  # σ per quadrature of the iid generator's fresh Gaussian
+    temporal: bool  # the fading evolves in time (v·t), not along the path
+    linear: bool  # window average: dB of the mean linear power (else the mean of dB)
+
 
 POWER_FLOOR = 1e-30  # |h|² floor before the log: −300 dB, far below any real fade
 # Factors in [FACTOR_MIN, FACTOR_MAX] are multiplied up and the product is folded into a log
@@ -354,18 +368,11 @@ def _sense_leg_site(
 
 @nb.njit(cache=True, nogil=True)
 def sense_window(
-    lines: npt.NDArray[np.float64],
-    p_tx_dbm: float,
-    generator: int,
-    iid_sigma: float,
-    temporal: bool,
+    sensor: Sensor,
     table: npt.NDArray[np.float64],
     rng: np.random.Generator,
     site: Site | None,
-    re: npt.NDArray[np.float64],
-    im: npt.NDArray[np.float64],
-    rot_re: npt.NDArray[np.float64],
-    rot_im: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
     source_x: float,
     source_y: float,
     x0: float,
@@ -377,7 +384,6 @@ def sense_window(
     speed_mps: float,
     window_s: float,
     n: int,
-    linear: bool,
     out: npt.NDArray[np.float64],
 ) -> float:
     """Window-averaged RSS [dBm] of one epoch: fly ``flown_m`` along (ux, uy), then hover.
@@ -385,8 +391,14 @@ def sense_window(
     The epoch lasts ``window_s``; sample i = 1..n is taken at t0 + i·window_s/n, at the point
     reached by then (the UAV stops after ``flown_m`` and hovers for the rest of the window).
     The phasors are anchored directly at the epoch's start, so every epoch is exact to
-    rounding. Samples go to ``out`` when it has room for n of them.
+    rounding. Samples go to ``out`` when it has room for n of them. ``scratch`` (4, M) is work
+    space for the phasors and their rotors.
     """
+    lines, p_tx_dbm, generator, iid_sigma = (
+        sensor.lines, sensor.p_tx_dbm, sensor.generator, sensor.iid_sigma
+    )  # fmt: skip
+    temporal, linear = sensor.temporal, sensor.linear
+    re, im, rot_re, rot_im = scratch[0], scratch[1], scratch[2], scratch[3]
     dt = window_s / n
     step = speed_mps * dt
     n_move = n if step * n <= flown_m else int(flown_m / step)
@@ -428,16 +440,10 @@ ANCHOR_BLOCK = 1024  # rss_line re-anchors the phasors at sample indices that ar
 
 @nb.njit(cache=True, nogil=True)
 def sense_line(
-    lines: npt.NDArray[np.float64],
-    generator: int,
-    iid_sigma: float,
-    temporal: bool,
+    sensor: Sensor,
     table: npt.NDArray[np.float64],
     rng: np.random.Generator,
-    re: npt.NDArray[np.float64],
-    im: npt.NDArray[np.float64],
-    rot_re: npt.NDArray[np.float64],
-    rot_im: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
     source_x: float,
     source_y: float,
     x0: float,
@@ -461,7 +467,11 @@ def sense_line(
     gives bit for bit what one call gives (``iid`` draws two normals per returned sample from
     ``rng``, so chunks must then be taken in order with the same generator). A chunk that starts
     inside a block anchors at the block's start and rotates forward to its first sample.
+    ``sensor.p_tx_dbm`` and ``sensor.linear`` are not used; ``scratch`` is (4, M) work space.
     """
+    lines, generator, iid_sigma = sensor.lines, sensor.generator, sensor.iid_sigma
+    temporal = sensor.temporal
+    re, im, rot_re, rot_im = scratch[0], scratch[1], scratch[2], scratch[3]
     n = fading_db.shape[0]
     step = speed_mps / sample_rate_hz
     if temporal:
