@@ -5,17 +5,23 @@ Both channels fly the same navigator on the same map at v = 1 m/s, T_S = 1 s, N 
 the realistic one adds walls (office-rooms-120x75, 3GPP TR 38.901 InH-Office: the per-cell
 NLOS excess), geometric LOS with Rician K = 7 dB fading there and Rayleigh elsewhere, and
 the per-condition correlated shadowing (σ 3 / 8.03 dB, d_corr 10 / 6 m). The cost compared is
-wall time per RSS sample on one core. Run: ``python -m pytest benchmarks/test_bench_realistic.py
+wall time per RSS sample on one core: ``realistic`` with each episode's shadowing field drawn,
+``realistic-field-given`` with one field reused (the compiled engine alone: the issue's
+per-sample figure). Run: ``python -m pytest benchmarks/test_bench_realistic.py
 --benchmark-only -p no:xdist``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field, fields, replace
+
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 from rfseek.agents import make_agent
 from rfseek.engine import EpisodeSpec, run_batch
+from rfseek.engine.site import SiteFields
 from rfseek.radio import Channel, PathLoss
 from rfseek.world import builtin_map
 
@@ -29,6 +35,28 @@ SPECS = {
         t_max_s=600.0,
     ),
 }
+
+
+@dataclass(frozen=True)
+class _FieldGiven(SiteFields):
+    """The realistic site with one shadowing field for every episode (no draw)."""
+
+    given: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+
+    def draw_shadow(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
+        return self.given
+
+
+def _field_given(spec: EpisodeSpec) -> EpisodeSpec:
+    site = spec.site
+    given = site.draw_shadow(np.random.default_rng(0))
+    copy = replace(spec)
+    copy.__dict__["site"] = _FieldGiven(**{f.name: getattr(site, f.name) for f in fields(site)},
+                                        given=given)  # fmt: skip
+    return copy
+
+
+SPECS["realistic-field-given"] = _field_given(SPECS["realistic"])
 
 
 @pytest.fixture(scope="module", autouse=True)
