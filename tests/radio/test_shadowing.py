@@ -58,15 +58,18 @@ def test_unit_fields_covariance_is_exactly_gudmundson(
 
 
 @pytest.mark.parametrize(("ny", "nx", "cell_m", "d_m"), [(5, 7, 1.0, 4.0), (6, 4, 0.5, 2.0)])
-def test_unit_field_hartley_covariance_is_exactly_gudmundson(
+def test_unit_field_is_the_real_part_of_the_complex_draw(
     ny: int, nx: int, cell_m: float, d_m: float
 ) -> None:
+    """Same normals, same field (to rounding) as unit_fields' real part: exact covariance."""
     spec = embedding_spectrum(ny, nx, cell_m, d_m)
-    a = np.zeros((ny * nx, spec.size))
-    for k in range(spec.size):  # the field is linear in the real normals: a = its matrix
-        z = np.zeros(spec.shape)
+    a = np.zeros((ny * nx, 2 * spec.size))
+    for k in range(2 * spec.size):  # the field is linear in the normals: a = its matrix
+        z = np.zeros((2, *spec.shape))
         z.flat[k] = 1.0
         a[:, k] = unit_field(ny, nx, cell_m, d_m, _BasisNormals(z)).ravel()  # type: ignore[arg-type]
+    a_re, _ = _generator_matrix(ny, nx, cell_m, d_m)
+    np.testing.assert_allclose(a, a_re, atol=1e-14)
     iy, ix = np.divmod(np.arange(ny * nx), nx)
     lag_m = np.hypot(iy[:, None] - iy[None, :], ix[:, None] - ix[None, :]) * cell_m
     np.testing.assert_allclose(a @ a.T, np.exp(-lag_m / d_m), atol=1e-12)

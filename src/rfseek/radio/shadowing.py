@@ -16,19 +16,15 @@ Wood & Chan 1994):
 3. With Z a complex standard normal array (real and imaginary parts iid N(0, 1)),
    Y = FFT2(√(λ / m_x m_y) ∘ Z); the real and the imaginary part of Y restricted to the
    n_y × n_x corner are two independent fields with exactly the target covariance.
-   With R a *real* standard normal array instead, F = FFT2(√(λ / m_x m_y) ∘ R) is Hermitian
-   and u = Re F − Im F (the Hartley transform) is one field with exactly the target
-   covariance (λ is even, so the cross terms cancel): half the normals and one real FFT.
 
 The spectrum √(λ / m_x m_y) is cached per (grid shape, cell size, d_corr). Per condition:
 ``draw_shadowing`` gives one unit field per condition (LOS, NLOS), independent of each other
 and each with its own d_corr, as 3GPP TR 38.901 §7.5 generates the large-scale parameters of
 LOS and NLOS links separately; the value at a sample is σ_cond · u_cond(x) for the sample's
 condition. When both d_corr are equal, one complex FFT gives both (real part → LOS,
-imaginary → NLOS); otherwise each condition takes its own real noise and Hartley field, LOS
-first (``unit_field``; 1.0 ms for both on the 120 m x 75 m floor against 3.7 ms for two
-complex FFTs — measured on a busy 2-core VM).
-Either way the draws come from the one Generator passed in, in a fixed order.
+imaginary → NLOS); otherwise each condition takes the real part of its own draw, LOS first
+(``unit_field``: two real FFTs, not a complex one, for the real part alone). Either way the
+draws come from the one Generator passed in, in a fixed order.
 
 Between grid nodes the value is interpolated bilinearly and renormalised to unit variance
 (``shadow_at``): plain bilinear interpolation of a rough (exponential) field loses variance
@@ -132,22 +128,20 @@ def unit_fields(
 def unit_field(
     ny: int, nx: int, cell_m: float, d_corr_m: float, rng: np.random.Generator
 ) -> npt.NDArray[np.float64]:
-    """One unit-variance field (n_y, n_x) with correlation exp(−Δ/d_corr), from real noise.
-
-    The Hartley form of the embedding: with R real iid N(0, 1) on the torus and
-    F = FFT2(√(λ / m_x m_y) ∘ R), u = Re F − Im F has exactly the target covariance (R's FFT is
-    Hermitian, so u is what the real part of a complex draw gives, from half the normals).
-    One real FFT (the n_x ≤ m_x/2 + 1 columns needed); draws ``rng.standard_normal((m_y,
-    m_x))``.
+    """The real part of ``unit_fields``' draw alone, at half its cost: the same normals
+    (``rng.standard_normal((2, m_y, m_x))``: real parts Z_r, then imaginary parts Z_i) and,
+    to rounding, the same field, Re FFT2(S·(Z_r + i·Z_i)) = Re FFT2(S·Z_r) − Im FFT2(S·Z_i)
+    with S = √(λ / m_x m_y): two real FFTs of the n_x ≤ m_x/2 + 1 columns needed.
     """
     if ny < 1 or nx < 1:
         raise ConfigError(f"shadowing grid must have at least 1x1 nodes, got {nx}x{ny}")
     check_positive("shadowing grid cell", cell_m, "m")
     check_positive("shadowing correlation distance d_corr", d_corr_m, "m")
     spec = embedding_spectrum(ny, nx, float(cell_m), float(d_corr_m))
-    r = rng.standard_normal(spec.shape)
-    f = scipy_fft.rfft2(spec * r, overwrite_x=True)[:ny, :nx]
-    return np.ascontiguousarray(f.real - f.imag)
+    z = rng.standard_normal((2, *spec.shape))
+    f_re = scipy_fft.rfft2(spec * z[0], overwrite_x=True)[:ny, :nx]
+    f_im = scipy_fft.rfft2(spec * z[1], overwrite_x=True)[:ny, :nx]
+    return np.ascontiguousarray(f_re.real - f_im.imag)
 
 
 @dataclass(frozen=True)
