@@ -10,6 +10,7 @@ the Gymnasium env and the trace command; ``sense_window`` is one decision epoch 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -17,16 +18,30 @@ import numpy.typing as npt
 
 from .fading import anchor_phasors, phasor_power, rotate_and_power, step_rotors
 from .pathloss import pathloss_db_from_d2
-from .site import Site, diffuse_power, site_sample
+from .shadowing import node_pair, renormalised_bilinear
+from .site import Site, cell_run, node_run, run_cap
 
 __all__ = [
     "ANCHOR_BLOCK",
     "POWER_FLOOR",
+    "Sensor",
     "iid_power",
     "sense_leg",
     "sense_line",
     "sense_window",
 ]
+
+
+class Sensor(NamedTuple):
+    """The channel's sensing constants, the kernels' one record for them (``sensor_of``)."""
+
+    lines: npt.NDArray[np.float64]  # the distance line(s): PathLoss.lines
+    p_tx_dbm: float
+    generator: int  # FadingField.generator_code
+    iid_sigma: float  # σ per quadrature of the iid generator's fresh Gaussian
+    temporal: bool  # the fading evolves in time (v·t), not along the path
+    linear: bool  # window average: dB of the mean linear power (else the mean of dB)
+
 
 POWER_FLOOR = 1e-30  # |h|² floor before the log: −300 dB, far below any real fade
 # Factors in [FACTOR_MIN, FACTOR_MAX] are multiplied up and the product is folded into a log
@@ -123,8 +138,14 @@ def sense_leg(
     depend on whether the samples are stored.
     A ``site`` (None: none) adds its gain [dB] to each sample (summed apart, or multiplied into
     the linear power) and, where its cell has no line of sight and the table is Rician, takes
-    the diffuse waves alone (``radio/site.py``); with None the arithmetic is the paper's.
+    the diffuse waves alone (``radio/site.py``), run by run (``_sense_leg_site``); with None
+    the loop below is the paper's, free of any site term.
     """
+    if site is not None:
+        return _sense_leg_site(
+            lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
+            source_x, source_y, x, y, dx, dy, n, linear, out, out_offset,
+        )  # fmt: skip
     store = out.shape[0] >= out_offset + n
     d2_min = lines[4]
     d2_cross, second_above = _second_line_region(lines)
@@ -133,17 +154,6 @@ def sense_leg(
     n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
     exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
     prod_p, log_p = 1.0, 0.0  # Π |h|² and its folded log10
-    # ``site`` is None (typed NoneType: numba prunes every ``site is not None`` branch and
-    # compiles the paper's loop unchanged) or a Site (its own specialisation).
-    site_sum = 0.0  # Σ of the site's gains [dB]
-    if site is not None:
-        mixture = site.k_plus_1 > 1.0 and generator == 1
-        k_plus_1 = site.k_plus_1
-        # The site's arrays, read out of the record once (not per sample: see site_sample).
-        loss_db, los_grid = site.loss_db, site.los
-        field_db, shadow_db = site.field_db, site.shadow_db
-        origin_m, shadow_rho = site.field_origin_m, site.shadow_rho
-        cell_m, field_cell_m = site.cell_m, site.field_cell_m
     for i in range(n):
         x += dx
         y += dy
@@ -153,35 +163,21 @@ def sense_leg(
             power = rotate_and_power(re, im, rot_re, rot_im)
             if generator == 2:
                 power = iid_power(iid_sigma, rng, re, im)
-        if site is not None:
-            gain_db, los = site_sample(
-                loss_db, los_grid, cell_m, field_db, shadow_db, origin_m, field_cell_m,
-                shadow_rho, x, y,
-            )  # fmt: skip
-            if mixture and not los:
-                power = diffuse_power(re, im, k_plus_1)
         power = max(power, POWER_FLOOR)
         ddx = x - source_x
         ddy = y - source_y
         d2 = ddx * ddx + ddy * ddy
         if store:
             sample = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
-            if site is not None:
-                sample += gain_db
             out[out_offset + i] = sample
         d2 = max(d2, d2_min)
         on_second = d2 > d2_cross if second_above else d2 < d2_cross
         if linear:
-            weighted = power
-            if site is not None:
-                weighted = power * 10.0 ** (gain_db / 10.0)
             if on_second:
-                lin2 += weighted * d2**exp2
+                lin2 += power * d2**exp2
             else:
-                lin1 += weighted * d2**exp1
+                lin1 += power * d2**exp1
         else:
-            if site is not None:
-                site_sum += gain_db
             prod_p, log_p = _fold_in(prod_p, log_p, power)
             if on_second:
                 n2 += 1
@@ -199,25 +195,184 @@ def sense_leg(
     if n2 > 0:
         acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
     acc += 10.0 * (log_p + math.log10(prod_p))
-    if site is not None:
-        acc += site_sum
+    return acc, x, y
+
+
+@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+def rotate_and_power_los(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    diffuse: bool,
+    k_plus_1: float,
+) -> float:
+    """``rotate_and_power``, or with ``diffuse`` the power of the diffuse waves alone (all but
+    the LOS wave, the last) times K + 1: Rayleigh fading of unit mean where LOS is blocked."""
+    sr = 0.0
+    si = 0.0
+    for m in range(re.shape[0]):
+        a = re[m]
+        b = im[m]
+        na = a * rot_re[m] - b * rot_im[m]
+        nb_ = a * rot_im[m] + b * rot_re[m]
+        re[m] = na
+        im[m] = nb_
+        sr += na
+        si += nb_
+    if diffuse:
+        m_last = re.shape[0] - 1
+        sr -= re[m_last]
+        si -= im[m_last]
+        return k_plus_1 * (sr * sr + si * si)
+    return sr * sr + si * si
+
+
+@nb.njit(cache=True, nogil=True)
+def _sense_leg_site(
+    lines: npt.NDArray[np.float64],
+    p_tx_dbm: float,
+    generator: int,
+    iid_sigma: float,
+    rng: np.random.Generator,
+    site: Site,
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    source_x: float,
+    source_y: float,
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    n: int,
+    linear: bool,
+    out: npt.NDArray[np.float64],
+    out_offset: int,
+) -> tuple[float, float, float]:
+    """``sense_leg`` with a site's terms, run by run (``radio/site.py``: ``site_run``): the
+    site's lookups happen once per run, and the sample loop inside a run does the paper's work
+    plus one multiply-add for the gain."""
+    store = out.shape[0] >= out_offset + n
+    d2_min = lines[4]
+    d2_cross, second_above = _second_line_region(lines)
+    n1, prod1, log1, lin1 = 0, 1.0, 0.0, 0.0
+    n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
+    exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
+    prod_p, log_p = 1.0, 0.0
+    site_sum = 0.0
+    mixture = site.k_plus_1 > 1.0 and generator == 1
+    k_plus_1 = site.k_plus_1
+    # The site's arrays, read out of the record once per leg, and looked up here, not in
+    # helpers: a compiled call taking arrays costs reference counting, ~0.1 µs.
+    loss_db, los_grid, cell_m = site.loss_db, site.los, site.cell_m
+    field_db, shadow_db = site.field_db, site.shadow_db
+    origin_m, h, rho = site.field_origin_m, site.field_cell_m, site.shadow_rho
+    has_cells = loss_db.shape[0] > 0
+    has_field = field_db.shape[0] > 0
+    has_shadow = shadow_db.shape[0] > 0
+    ny, nx = loss_db.shape
+    my, mx = shadow_db.shape if has_shadow else field_db.shape
+    ox, oy = origin_m[0], origin_m[1]
+    cap = run_cap(has_field or has_shadow, h, dx, dy, n)
+    i = 0
+    while i < n:
+        # The next run (radio/site.py): its cell terms, and its smooth terms exactly at its
+        # first and last sample.
+        count = min(cap, n - i)
+        gain0_db = 0.0
+        los = True
+        if has_cells:
+            ix, count_x = cell_run(x, dx, cell_m, nx, count)
+            iy, count_y = cell_run(y, dy, cell_m, ny, count)
+            count = min(count, count_x, count_y)
+            gain0_db -= loss_db[iy, ix]
+            los = los_grid[iy, ix]
+        slope_db = 0.0
+        if has_field or has_shadow:
+            count = min(count, node_run(x, dx, ox, h, mx, count), node_run(y, dy, oy, h, my, count))
+            rho_side, rho_diag = (rho[0], rho[1]) if los else (rho[2], rho[3])
+            first = 0.0
+            for end in range(2 if count > 1 else 1):
+                k = 1 if end == 0 else count
+                j0, j1, tx = node_pair((x + k * dx - ox) / h, mx)
+                i0, i1, ty = node_pair((y + k * dy - oy) / h, my)
+                value = 0.0
+                if has_field:
+                    value += renormalised_bilinear(
+                        field_db[i0, j0], field_db[i0, j1], field_db[i1, j0], field_db[i1, j1],
+                        tx, ty, 1.0, 1.0,
+                    )  # fmt: skip
+                if has_shadow:
+                    value += renormalised_bilinear(
+                        shadow_db[i0, j0], shadow_db[i0, j1], shadow_db[i1, j0],
+                        shadow_db[i1, j1], tx, ty, rho_side, rho_diag,
+                    )  # fmt: skip
+                if end == 0:
+                    first = value
+                else:
+                    slope_db = (value - first) / (count - 1)
+            gain0_db += first
+        diffuse = mixture and not los
+        for j in range(count):
+            x += dx
+            y += dy
+            gain_db = gain0_db + slope_db * j
+            if generator == 0:
+                power = 1.0
+            elif generator == 1:
+                power = rotate_and_power_los(re, im, rot_re, rot_im, diffuse, k_plus_1)
+            else:
+                rotate_and_power(re, im, rot_re, rot_im)
+                power = iid_power(iid_sigma, rng, re, im)
+            power = max(power, POWER_FLOOR)
+            ddx = x - source_x
+            ddy = y - source_y
+            d2 = ddx * ddx + ddy * ddy
+            if store:
+                out[out_offset + i + j] = (
+                    p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
+                    + gain_db
+                )  # fmt: skip
+            d2 = max(d2, d2_min)
+            on_second = d2 > d2_cross if second_above else d2 < d2_cross
+            if linear:
+                weighted = power * 10.0 ** (gain_db / 10.0)
+                if on_second:
+                    lin2 += weighted * d2**exp2
+                else:
+                    lin1 += weighted * d2**exp1
+            else:
+                site_sum += gain_db
+                prod_p, log_p = _fold_in(prod_p, log_p, power)
+                if on_second:
+                    n2 += 1
+                    prod2, log2 = _fold_in(prod2, log2, d2)
+                else:
+                    n1 += 1
+                    prod1, log1 = _fold_in(prod1, log1, d2)
+        i += count
+    if linear:
+        acc = 0.0
+        if n > 0:
+            acc = lin1 * 10.0 ** ((p_tx_dbm - lines[0]) / 10.0)
+            acc += lin2 * 10.0 ** ((p_tx_dbm - lines[2]) / 10.0)
+        return acc, x, y
+    acc = n1 * (p_tx_dbm - lines[0]) - lines[1] * (log1 + math.log10(prod1))
+    if n2 > 0:
+        acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
+    acc += 10.0 * (log_p + math.log10(prod_p)) + site_sum
     return acc, x, y
 
 
 @nb.njit(cache=True, nogil=True)
 def sense_window(
-    lines: npt.NDArray[np.float64],
-    p_tx_dbm: float,
-    generator: int,
-    iid_sigma: float,
-    temporal: bool,
+    sensor: Sensor,
     table: npt.NDArray[np.float64],
     rng: np.random.Generator,
     site: Site | None,
-    re: npt.NDArray[np.float64],
-    im: npt.NDArray[np.float64],
-    rot_re: npt.NDArray[np.float64],
-    rot_im: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
     source_x: float,
     source_y: float,
     x0: float,
@@ -229,7 +384,6 @@ def sense_window(
     speed_mps: float,
     window_s: float,
     n: int,
-    linear: bool,
     out: npt.NDArray[np.float64],
 ) -> float:
     """Window-averaged RSS [dBm] of one epoch: fly ``flown_m`` along (ux, uy), then hover.
@@ -237,8 +391,14 @@ def sense_window(
     The epoch lasts ``window_s``; sample i = 1..n is taken at t0 + i·window_s/n, at the point
     reached by then (the UAV stops after ``flown_m`` and hovers for the rest of the window).
     The phasors are anchored directly at the epoch's start, so every epoch is exact to
-    rounding. Samples go to ``out`` when it has room for n of them.
+    rounding. Samples go to ``out`` when it has room for n of them. ``scratch`` (4, M) is work
+    space for the phasors and their rotors.
     """
+    lines, p_tx_dbm, generator, iid_sigma = (
+        sensor.lines, sensor.p_tx_dbm, sensor.generator, sensor.iid_sigma
+    )  # fmt: skip
+    temporal, linear = sensor.temporal, sensor.linear
+    re, im, rot_re, rot_im = scratch[0], scratch[1], scratch[2], scratch[3]
     dt = window_s / n
     step = speed_mps * dt
     n_move = n if step * n <= flown_m else int(flown_m / step)
@@ -280,16 +440,10 @@ ANCHOR_BLOCK = 1024  # rss_line re-anchors the phasors at sample indices that ar
 
 @nb.njit(cache=True, nogil=True)
 def sense_line(
-    lines: npt.NDArray[np.float64],
-    generator: int,
-    iid_sigma: float,
-    temporal: bool,
+    sensor: Sensor,
     table: npt.NDArray[np.float64],
     rng: np.random.Generator,
-    re: npt.NDArray[np.float64],
-    im: npt.NDArray[np.float64],
-    rot_re: npt.NDArray[np.float64],
-    rot_im: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
     source_x: float,
     source_y: float,
     x0: float,
@@ -313,7 +467,11 @@ def sense_line(
     gives bit for bit what one call gives (``iid`` draws two normals per returned sample from
     ``rng``, so chunks must then be taken in order with the same generator). A chunk that starts
     inside a block anchors at the block's start and rotates forward to its first sample.
+    ``sensor.p_tx_dbm`` and ``sensor.linear`` are not used; ``scratch`` is (4, M) work space.
     """
+    lines, generator, iid_sigma = sensor.lines, sensor.generator, sensor.iid_sigma
+    temporal = sensor.temporal
+    re, im, rot_re, rot_im = scratch[0], scratch[1], scratch[2], scratch[3]
     n = fading_db.shape[0]
     step = speed_mps / sample_rate_hz
     if temporal:

@@ -22,8 +22,9 @@ The spectrum √(λ / m_x m_y) is cached per (grid shape, cell size, d_corr). Pe
 and each with its own d_corr, as 3GPP TR 38.901 §7.5 generates the large-scale parameters of
 LOS and NLOS links separately; the value at a sample is σ_cond · u_cond(x) for the sample's
 condition. When both d_corr are equal, one complex FFT gives both (real part → LOS,
-imaginary → NLOS); otherwise each condition takes the real part of its own FFT, LOS first.
-Either way the draws come from the one Generator passed in, in a fixed order.
+imaginary → NLOS); otherwise each condition takes the real part of its own draw, LOS first
+(``unit_field``: two real FFTs, not a complex one, for the real part alone). Either way the
+draws come from the one Generator passed in, in a fixed order.
 
 Between grid nodes the value is interpolated bilinearly and renormalised to unit variance
 (``shadow_at``): plain bilinear interpolation of a rough (exponential) field loses variance
@@ -50,6 +51,7 @@ from functools import lru_cache
 import numba as nb
 import numpy as np
 import numpy.typing as npt
+from scipy import fft as scipy_fft
 
 from rfseek.errors import ConfigError, check_nonnegative, check_positive
 
@@ -121,6 +123,25 @@ def unit_fields(
     z = rng.standard_normal((2, *spec.shape))
     y = np.fft.fft2(spec * (z[0] + 1j * z[1]))[:ny, :nx]
     return np.ascontiguousarray(y.real), np.ascontiguousarray(y.imag)
+
+
+def unit_field(
+    ny: int, nx: int, cell_m: float, d_corr_m: float, rng: np.random.Generator
+) -> npt.NDArray[np.float64]:
+    """The real part of ``unit_fields``' draw alone, at half its cost: the same normals
+    (``rng.standard_normal((2, m_y, m_x))``: real parts Z_r, then imaginary parts Z_i) and,
+    to rounding, the same field, Re FFT2(S·(Z_r + i·Z_i)) = Re FFT2(S·Z_r) − Im FFT2(S·Z_i)
+    with S = √(λ / m_x m_y): two real FFTs of the n_x ≤ m_x/2 + 1 columns needed.
+    """
+    if ny < 1 or nx < 1:
+        raise ConfigError(f"shadowing grid must have at least 1x1 nodes, got {nx}x{ny}")
+    check_positive("shadowing grid cell", cell_m, "m")
+    check_positive("shadowing correlation distance d_corr", d_corr_m, "m")
+    spec = embedding_spectrum(ny, nx, float(cell_m), float(d_corr_m))
+    z = rng.standard_normal((2, *spec.shape))
+    f_re = scipy_fft.rfft2(spec * z[0], overwrite_x=True)[:ny, :nx]
+    f_im = scipy_fft.rfft2(spec * z[1], overwrite_x=True)[:ny, :nx]
+    return np.ascontiguousarray(f_re.real - f_im.imag)
 
 
 @dataclass(frozen=True)
@@ -232,9 +253,49 @@ def draw_shadowing(
     if d_l == d_n:
         u_los, u_nlos = unit_fields(ny, nx, h, d_l, rng)
     else:
-        u_los = unit_fields(ny, nx, h, d_l, rng)[0]
-        u_nlos = unit_fields(ny, nx, h, d_n, rng)[0]
+        u_los = unit_field(ny, nx, h, d_l, rng)
+        u_nlos = unit_field(ny, nx, h, d_n, rng)
     return ShadowingMap(u_los, u_nlos, origin, h, shadowing)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def node_pair(f: float, n: int) -> tuple[int, int, float]:
+    """Nodes (k, k1) either side of grid coordinate ``f`` on an axis of ``n`` nodes and the
+    fraction t past k: k1 = k + 1 (k = n − 2 at the far edge; k = k1 = 0 for one node), f
+    clamped to [0, n − 1] (beyond the grid the edge value holds)."""
+    f = min(max(f, 0.0), n - 1.0)
+    k = min(int(f), n - 2) if n > 1 else 0
+    return k, (k + 1 if n > 1 else k), f - k
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def renormalised_bilinear(
+    f00: float,
+    f01: float,
+    f10: float,
+    f11: float,
+    tx: float,
+    ty: float,
+    rho_side: float,
+    rho_diag: float,
+) -> float:
+    """Bilinear combination of the four nodes (f_ij: row i, column j) at fractions (tx, ty),
+    divided by its standard deviation for unit-variance nodes with side/diagonal correlations
+    ``rho_side``/``rho_diag`` (1 and 1: plain bilinear)."""
+    w00 = (1.0 - tx) * (1.0 - ty)
+    w01 = tx * (1.0 - ty)
+    w10 = (1.0 - tx) * ty
+    w11 = tx * ty
+    v = w00 * f00 + w01 * f01 + w10 * f10 + w11 * f11
+    var = (
+        w00 * w00
+        + w01 * w01
+        + w10 * w10
+        + w11 * w11
+        + 2.0 * rho_side * (w00 * w01 + w10 * w11 + w00 * w10 + w01 * w11)
+        + 2.0 * rho_diag * (w00 * w11 + w01 * w10)
+    )
+    return v / math.sqrt(var)
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -253,27 +314,8 @@ def shadow_at(
     1 and 1 give plain bilinear interpolation. Outside the grid the nearest edge value is used.
     """
     ny, nx = field.shape
-    fx = (x - origin[0]) / cell
-    fy = (y - origin[1]) / cell
-    fx = min(max(fx, 0.0), nx - 1.0)
-    fy = min(max(fy, 0.0), ny - 1.0)
-    j = min(int(fx), nx - 2) if nx > 1 else 0
-    i = min(int(fy), ny - 2) if ny > 1 else 0
-    tx = fx - j
-    ty = fy - i
-    j1 = j + 1 if nx > 1 else j
-    i1 = i + 1 if ny > 1 else i
-    w00 = (1.0 - tx) * (1.0 - ty)
-    w01 = tx * (1.0 - ty)
-    w10 = (1.0 - tx) * ty
-    w11 = tx * ty
-    v = w00 * field[i, j] + w01 * field[i, j1] + w10 * field[i1, j] + w11 * field[i1, j1]
-    var = (
-        w00 * w00
-        + w01 * w01
-        + w10 * w10
-        + w11 * w11
-        + 2.0 * rho_side * (w00 * w01 + w10 * w11 + w00 * w10 + w01 * w11)
-        + 2.0 * rho_diag * (w00 * w11 + w01 * w10)
+    j, j1, tx = node_pair((x - origin[0]) / cell, nx)
+    i, i1, ty = node_pair((y - origin[1]) / cell, ny)
+    return renormalised_bilinear(
+        field[i, j], field[i, j1], field[i1, j], field[i1, j1], tx, ty, rho_side, rho_diag
     )
-    return v / math.sqrt(var)
