@@ -86,9 +86,9 @@ def floor_flight_traces(
     from rfseek.engine.site import build_site
     from rfseek.plots.rss import SpeedTrace
     from rfseek.radio.pathloss import pathloss_db_from_d2
-    from rfseek.radio.sensing import LineTrace
+    from rfseek.radio.sensing import LineTrace, sensor_of
     from rfseek.radio.sensing_kernels import sense_window
-    from rfseek.radio.site import site_sample
+    from rfseek.radio.site import site_gain_at
 
     site_fields = build_site(plan, channel)
     sx, sy = plan.source_m
@@ -106,18 +106,17 @@ def floor_flight_traces(
     children = np.random.SeedSequence(seed).spawn(len(speeds_mps))
     for v, child in zip(speeds_mps, children, strict=True):
         rng = np.random.default_rng(child)
-        table = fading.draw(rng).table
+        drawn = fading.draw(rng)
+        table = drawn.table
         site = site_fields.episode_site(rng)
-        m = table.shape[1]
-        re, im, rot_re, rot_im = (np.empty(m) for _ in range(4))
+        scratch = np.empty((4, table.shape[1]))
         rss = np.empty(n_samples)
         step_m = float(v) * (window_s / n_samples)  # the sensor's own step (sense_window)
         # Start one step early at t = −dt: the sensor's samples i = 1..n fall at j = i − 1.
         sense_window(
-            site_fields.lines, channel.p_tx_dbm, fading.generator_code, fading.iid_sigma,
-            fading.domain == "temporal", table, rng, site, re, im, rot_re, rot_im, sx, sy,
-            x_start - step_m * ux, y_start - step_m * uy, -dt_s, ux, uy, step_m * n_samples,
-            float(v), window_s, n_samples, False, rss,
+            sensor_of(channel, drawn)._replace(lines=site_fields.lines), table, rng, site,
+            scratch, sx, sy, x_start - step_m * ux, y_start - step_m * uy, -dt_s, ux, uy,
+            step_m * n_samples, float(v), window_s, n_samples, rss,
         )  # fmt: skip
         index = np.arange(n_samples, dtype=np.int64)
         along = step_m * index.astype(np.float64)  # [m]
@@ -127,10 +126,7 @@ def floor_flight_traces(
         for j in range(n_samples):
             gain = 0.0
             if site is not None:
-                gain, _ = site_sample(
-                    site.loss_db, site.los, site.cell_m, site.field_db, site.shadow_db,
-                    site.field_origin_m, site.field_cell_m, site.shadow_rho, x[j], y[j],
-                )  # fmt: skip
+                gain, _ = site_gain_at(site, float(x[j]), float(y[j]))
             d2 = (x[j] - sx) ** 2 + (y[j] - sy) ** 2
             mean_loss[j] = pathloss_db_from_d2(site_fields.lines, d2) - gain
             ix = min(max(int(x[j] / plan.cell_m), 0), nx - 1)

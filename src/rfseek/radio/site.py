@@ -45,6 +45,7 @@ __all__ = [
     "no_site",
     "node_run",
     "run_cap",
+    "site_gain_at",
 ]
 
 NO_GRID = np.zeros((0, 0), dtype=np.float64)  # "no field" (read-only)
@@ -72,6 +73,33 @@ class Site(NamedTuple):
     # Neighbour correlations of the shadowing's unit fields, [ρ(h), ρ(√2·h)] in LOS then
     # NLOS: the interpolation is renormalised to unit variance (``shadowing.shadow_at``).
     shadow_rho: npt.NDArray[np.float64]  # (4,)
+
+
+def site_gain_at(site: Site, x: float, y: float) -> tuple[float, bool]:
+    """(gain [dB] the site adds at (x, y), geometric LOS there): −loss + field + shadow.
+
+    The per-point reference of what the sensor's runs evaluate (exact at a run's ends; the
+    cell terms exact everywhere): for traces and tests, not for the sample loop.
+    """
+    from rfseek.radio.shadowing import shadow_at
+
+    gain = 0.0
+    los = True
+    if site.loss_db.shape[0] > 0:  # the cell fields: loss_db and los, of the floor's shape
+        ny, nx = site.loss_db.shape
+        fx, fy = x / site.cell_m, y / site.cell_m
+        ix = min(int(fx), nx - 1) if fx > 0.0 else 0
+        iy = min(int(fy), ny - 1) if fy > 0.0 else 0
+        gain -= float(site.loss_db[iy, ix])
+        los = bool(site.los[iy, ix])
+    origin, h = site.field_origin_m, site.field_cell_m
+    if site.field_db.shape[0] > 0:
+        gain += float(shadow_at(site.field_db, origin, h, x, y, 1.0, 1.0))
+    if site.shadow_db.shape[0] > 0:
+        k = 0 if los else 2
+        rho = site.shadow_rho
+        gain += float(shadow_at(site.shadow_db, origin, h, x, y, rho[k], rho[k + 1]))
+    return gain, los
 
 
 def no_site() -> Site:
