@@ -22,15 +22,10 @@ import json
 import math
 import os
 import re
-import socket
-import sys
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
-
-from filelock import FileLock, Timeout
 
 from rfseek.engine import Summary
 from rfseek.errors import ConfigError, OutputError
@@ -39,7 +34,7 @@ from rfseek.world import builtin_names
 
 from .best import best_per_group
 from .config import SweepConfig, build_cells, validate_config
-from .store import HOLDER_FILE, LOCK_FILE, STORE_FILES, StoreLockedError, SweepStore
+from .store import STORE_FILES, SweepStore, folder_lock
 from .sweep import SweepMonitor, run_sweep
 
 __all__ = [
@@ -288,36 +283,6 @@ def _stored(out: Path) -> dict[str, Any]:
     return data
 
 
-@contextmanager
-def _locked(out: Path) -> Iterator[None]:
-    """Hold ``DIR``'s lock (no waiting: a second writer is refused, naming the holder)."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"--out {out}: cannot create it ({exc.strerror})") from None
-    lock = FileLock(out / LOCK_FILE, timeout=0)
-    try:
-        lock.acquire(blocking=False)
-    except Timeout:
-        try:
-            h = json.loads((out / HOLDER_FILE).read_text(encoding="utf-8"))
-            holder = f"pid {h['pid']} on {h['host']}: {h['command']}"
-        except (OSError, ValueError, KeyError, TypeError):
-            holder = "holder unknown"
-        raise StoreLockedError(
-            f"--out {out}: another rfseek run is writing this folder ({holder}); wait for it "
-            "to end, or stop it and resume"
-        ) from None
-    try:
-        mine = {"pid": os.getpid(), "host": socket.gethostname(),
-                "command": " ".join(["rfseek", *sys.argv[1:]])}  # fmt: skip
-        atomic_write_text(out / HOLDER_FILE, json.dumps(mine) + "\n")
-        yield
-    finally:
-        (out / HOLDER_FILE).unlink(missing_ok=True)
-        lock.release()
-
-
 class _AllMaps:
     """One progress for every map's sweep (``SweepMonitor``)."""
 
@@ -371,7 +336,7 @@ def run_compare(
     for cfg in configs:
         build_cells(cfg)  # every map and navigator checked before the first cell runs
     start = time.perf_counter()
-    with _locked(root):
+    with folder_lock(root):
         check_compare_folder(root, config, resume=resume)  # again, now that no one writes
         atomic_write_text(root / COMPARE_FILE, json.dumps(config.as_dict(), indent=2) + "\n")
         total = sum(c.total_episodes for c in configs)

@@ -29,22 +29,17 @@ import json
 import math
 import os
 import shutil
-import socket
-import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
-
-from filelock import FileLock, Timeout
 
 from rfseek.errors import ConfigError, OutputError
 from rfseek.outputs import atomic_write_text, check_output_folder, folder_entries
 
 from .compare import COMPARE_FILE, CompareCell, CompareConfig, run_compare
-from .store import HOLDER_FILE, LOCK_FILE, STORE_FILES, StoreLockedError
+from .store import STORE_FILES, folder_lock
 
 __all__ = [
     "FAMILIES",
@@ -263,36 +258,6 @@ def _is_figure(name: str) -> bool:
     return name.startswith("robustness-") and name.endswith((".png", ".pdf"))
 
 
-@contextmanager
-def _locked(out: Path) -> Iterator[None]:
-    """Hold ``DIR``'s lock without waiting (a second writer is refused, naming the holder)."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"--out {out}: cannot create it ({exc.strerror})") from None
-    lock = FileLock(out / LOCK_FILE, timeout=0)
-    try:
-        lock.acquire(blocking=False)
-    except Timeout:
-        try:
-            h = json.loads((out / HOLDER_FILE).read_text(encoding="utf-8"))
-            holder = f"pid {h['pid']} on {h['host']}: {h['command']}"
-        except (OSError, ValueError, KeyError, TypeError):
-            holder = "holder unknown"
-        raise StoreLockedError(
-            f"--out {out}: another rfseek run is writing this study ({holder}); wait for it "
-            "to end, or stop it and resume"
-        ) from None
-    try:
-        mine = {"pid": os.getpid(), "host": socket.gethostname(),
-                "command": " ".join(["rfseek", *sys.argv[1:]])}  # fmt: skip
-        atomic_write_text(out / HOLDER_FILE, json.dumps(mine) + "\n")
-        yield
-    finally:
-        (out / HOLDER_FILE).unlink(missing_ok=True)
-        lock.release()
-
-
 def _complete(folder: Path) -> bool:
     """Whether a comparison folder holds its finished table."""
     return (folder / COMPARE_FILE).is_file() and (folder / "compare.csv").is_file()
@@ -370,7 +335,7 @@ def run_study(
     for agent in agents:  # every navigator checked by the schema before anything runs
         config.compare_config(agent, *config.columns()[0])
     ran = skipped = 0
-    with _locked(root):
+    with folder_lock(root, "study"):
         check_study_folder(root, config, resume=resume)
         atomic_write_text(root / STUDY_FILE, json.dumps(config.as_dict(), indent=2) + "\n")
         if redo:

@@ -35,7 +35,8 @@ import socket
 import subprocess
 import sys
 import warnings
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, fields
 from datetime import UTC, datetime
 from pathlib import Path
@@ -75,6 +76,7 @@ __all__ = [
     "SweepStore",
     "atomic_write_text",
     "cell_columns",
+    "folder_lock",
     "input_files",
     "input_paths",
     "parse_cell_file",
@@ -338,6 +340,58 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+def acquire_folder_lock(root: Path, what: str = "folder") -> FileLock:
+    """Take ``root``'s lock without waiting, or refuse naming the holder; records the holder.
+
+    One lock for every writer of a results folder (a sweep's store, a comparison, a study):
+    a second writer is refused with one line, never blocked and never interleaved.
+    """
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"--out {root}: cannot create it ({exc.strerror})") from None
+    lock = FileLock(root / LOCK_FILE, timeout=0)
+    try:
+        lock.acquire(blocking=False)
+    except Timeout:
+        raise StoreLockedError(
+            f"--out {root}: another rfseek run is writing this {what} "
+            f"({_holder(root)}); wait for it to end, or stop it and resume"
+        ) from None
+    holder = {
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "since_utc": _now(),
+        "command": " ".join(["rfseek", *sys.argv[1:]]),
+    }
+    atomic_write_text(root / HOLDER_FILE, json.dumps(holder) + "\n")
+    return lock
+
+
+def release_folder_lock(root: Path, lock: FileLock) -> None:
+    """Drop the holder record and release ``lock`` (from ``acquire_folder_lock``)."""
+    (root / HOLDER_FILE).unlink(missing_ok=True)
+    lock.release()
+
+
+@contextmanager
+def folder_lock(root: Path, what: str = "folder") -> Iterator[None]:
+    """``acquire_folder_lock`` for the duration of a ``with`` block."""
+    lock = acquire_folder_lock(root, what)
+    try:
+        yield
+    finally:
+        release_folder_lock(root, lock)
+
+
+def _holder(root: Path) -> str:
+    try:
+        h = json.loads((root / HOLDER_FILE).read_text(encoding="utf-8"))
+        return f"pid {h['pid']} on {h['host']} since {h['since_utc']}: {h['command']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "holder unknown"
+
+
 def _git_commit() -> str | None:
     """The commit of the source tree rfseek runs from, if it is a git checkout."""
     here = Path(__file__).resolve().parent
@@ -492,40 +546,13 @@ class SweepStore:
 
     def _acquire(self) -> None:
         """Take the folder's lock without waiting, or refuse naming the holder."""
-        try:
-            self.root.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"--out {self.root}: cannot create it ({exc.strerror})") from None
-        lock = FileLock(self.root / LOCK_FILE, timeout=0)
-        try:
-            lock.acquire(blocking=False)
-        except Timeout:
-            raise StoreLockedError(
-                f"--out {self.root}: another rfseek run is writing this folder "
-                f"({self._holder()}); wait for it to end, or stop it and resume"
-            ) from None
-        self._lock = lock
-        holder = {
-            "pid": os.getpid(),
-            "host": socket.gethostname(),
-            "since_utc": _now(),
-            "command": " ".join(["rfseek", *sys.argv[1:]]),
-        }
-        atomic_write_text(self.root / HOLDER_FILE, json.dumps(holder) + "\n")
-
-    def _holder(self) -> str:
-        try:
-            h = json.loads((self.root / HOLDER_FILE).read_text(encoding="utf-8"))
-            return f"pid {h['pid']} on {h['host']} since {h['since_utc']}: {h['command']}"
-        except (OSError, ValueError, KeyError, TypeError):
-            return "holder unknown"
+        self._lock = acquire_folder_lock(self.root)
 
     def close(self) -> None:
         """Release the folder's lock (a store opened with ``open``); idempotent."""
         if self._lock is None:
             return
-        (self.root / HOLDER_FILE).unlink(missing_ok=True)
-        self._lock.release()
+        release_folder_lock(self.root, self._lock)
         self._lock = None
 
     def __enter__(self) -> SweepStore:
