@@ -134,3 +134,12 @@ def test_study_table_and_figures_are_written(tmp_path: Path) -> None:
         assert png.stat().st_size > 10_000
     # the figures belong to the study: a resume does not call them foreign
     assert run_study(config, ["gradient"], out, resume=True).ran == 0
+
+
+def test_study_refuses_a_second_writer_naming_the_holder(tmp_path: Path) -> None:
+    from rfseek.experiments.store import StoreLockedError, folder_lock
+
+    out = tmp_path / "study"
+    with folder_lock(out, "study"), pytest.raises(StoreLockedError, match="writing this study"):
+        run_study(_config(), ["gradient"], out)
+    assert not (out / STUDY_FILE).exists()  # nothing written by the refused run
