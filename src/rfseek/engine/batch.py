@@ -100,8 +100,10 @@ class BatchResult:
 
     @property
     def time_ratio(self) -> npt.NDArray[np.float64]:
-        """Convergence time over the oracle's time (NaN where truncated)."""
-        return np.where(self.success, self.time_s / self.oracle_time_s, np.nan)
+        """Convergence time over the oracle's time (NaN where truncated; inf where the oracle's
+        time is 0, a start inside the success disc)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.success, self.time_s / self.oracle_time_s, np.nan)
 
     @property
     def columns(self) -> tuple[str, ...]:
