@@ -112,8 +112,9 @@ class RobustBayesAgent:
         planner: ``expected`` (descend the posterior's expected geodesic distance, estimated
             from ``plan_samples`` draws re-drawn every ``resample_epochs`` epochs) or ``map``
             (``bayes``'s: descend the distance to the MAP hypothesis).
-        grid_m, decorrelation_wavelengths, model_sigma_db, path_points, revisit_penalty,
-            map_known, learn_walls: as ``BayesAgent``.
+
+    ``grid_m``, ``decorrelation_wavelengths``, ``model_sigma_db``, ``path_points``,
+    ``revisit_penalty``, ``map_known`` and ``learn_walls`` are as in ``BayesAgent``.
     """
 
     p_tx_range_dbm: tuple[float, float] = (0.0, 23.0)

@@ -41,7 +41,8 @@ class TabularAgent:
         gamma: discount factor γ [-] (0.9, *assumed*).
         learning_rate: ``fixed`` (α = ``alpha``) or ``varying`` (α rises with the signal).
         alpha: the fixed learning rate [-] (0.5 in the paper's text, 1 in its Fig. 4b).
-        alpha_worst, alpha_best: the varying schedule, linear in s' from ``alpha_worst`` at
+        alpha_worst: the varying schedule's α at s' = 10 [-].
+        alpha_best: its α at s' = 1 [-]; the schedule is linear in s' from ``alpha_worst`` at
             s' = 10 to ``alpha_best`` at s' = 1 (*assumed*: the paper's is not given;
             0.1 → 0.2 was chosen by the calibration study in the README, which beat the
             first guess 0.1 → 1.0 in 5 of its 6 cells and lost none).
