@@ -7,7 +7,7 @@ OUT    ?= out
 # so that pip does not fetch a multi-GB CUDA build.
 TORCH  ?= torch==2.13.0
 
-.PHONY: run reproduce test lint bench clean
+.PHONY: run reproduce test lint docs bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,7 +19,7 @@ $(VENV)/.run-installed: pyproject.toml | $(BIN)/python
 
 $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet '$(TORCH)'
-	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt,docs]'
 	touch $@ $(VENV)/.run-installed
 
 ## run: the main job on the built-in defaults: reproduce the paper (quick preset, minutes)
@@ -37,12 +37,20 @@ test: $(VENV)/.dev-installed
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -n auto
 
+$(VENV)/.docs-installed: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	touch $@
+
 lint: $(VENV)/.dev-installed
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/mypy
+
+## docs: the documentation site (MkDocs Material) into site/, warnings as errors
+docs: $(VENV)/.docs-installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --site-dir site
 
 ## bench: speed benchmarks (not part of the test suite)
 bench: $(VENV)/.dev-installed
 	$(BIN)/python -m pytest benchmarks --benchmark-only -p no:xdist
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) $(OUT) site .pytest_cache .mypy_cache .ruff_cache
