@@ -47,7 +47,7 @@ nav:
 hooks:
   - docs/hooks/cli_pages.py
   - docs/hooks/readme_sections.py
-  - docs/hooks/gfm_lists.py # after readme_sections: also on the README sections
+  - docs/hooks/github_markdown.py # after readme_sections: also on the README sections
   - docs/hooks/notebooks.py
 
 plugins:

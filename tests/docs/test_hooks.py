@@ -54,12 +54,32 @@ def test_readme_section_stops_at_the_next_heading_of_its_level() -> None:
     assert "\n## Sub part\n" in section  # ### under ## becomes ## under the page's title
 
 
-def test_readme_section_links_work_from_docs() -> None:
+def test_readme_section_links_are_rebased_on_the_page() -> None:
     section = _hook("readme_sections").section(README, "Quick start")
     assert "[model](model.md#3-uav)" in section
     assert "![fig](figures/a.png)" in section
     assert "[web](https://example.org)" in section and "[here](#sub-part)" in section
-    assert "code" in section and "src/x.py" not in section  # outside docs/: text only
+    assert "[code](../src/x.py)" in section
+    deeper = _hook("readme_sections").section(README, "Quick start", "api/page.md")
+    assert "[model](../model.md#3-uav)" in deeper and "[code](../../src/x.py)" in deeper
+
+
+def test_repo_links_outside_docs_keep_their_text_only() -> None:
+    repo_links = _hook("github_markdown").repo_links
+    text = (
+        "See [the README](../README.md#safety), [code](../src/x.py), ![a fig](../fig.png),\n"
+        "[a page](model.md#2-radio), [web](https://example.org/a.md), [top](#top) and\n"
+        "`[in code](../README.md)`.\n"
+        "```\n[fenced](../README.md)\n```\n"
+    )
+    assert repo_links(text, "model.md") == (
+        "See the README, code, a fig,\n"
+        "[a page](model.md#2-radio), [web](https://example.org/a.md), [top](#top) and\n"
+        "`[in code](../README.md)`.\n"
+        "```\n[fenced](../README.md)\n```\n"
+    )
+    assert repo_links("[up](../model.md)", "api/agents.md") == "[up](../model.md)"  # in docs/
+    assert repo_links("[out](../../README.md)", "api/agents.md") == "out"
 
 
 def test_readme_section_lead_is_the_text_before_the_first_subheading() -> None:
@@ -88,7 +108,7 @@ def test_readme_section_markers_of_the_pages_exist_in_readme() -> None:
 
 
 def test_gfm_lists_opens_a_list_that_follows_a_paragraph() -> None:
-    gfm = _hook("gfm_lists").gfm_lists
+    gfm = _hook("github_markdown").gfm_lists
     assert gfm("Over a run\n- first\n- second\n") == "Over a run\n\n- first\n- second\n"
     assert gfm("text\n1. one\n") == "text\n\n1. one\n"
     unchanged = [
