@@ -3,12 +3,15 @@ notebooks. Fast: no site is built (tests/docs/test_site.py builds one)."""
 
 from __future__ import annotations
 
+import enum
 import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType, SimpleNamespace
+from typing import Annotated
 
 import pytest
+import typer
 
 ROOT = Path(__file__).resolve().parents[2]
 HOOKS = ROOT / "docs" / "hooks"
@@ -171,3 +174,45 @@ def test_notebook_hook_hands_examples_to_mkdocs_jupyter(tmp_path: Path) -> None:
     wrapped = NotebookFile(added, use_directory_urls=False, site_dir=config.site_dir)
     assert wrapped.abs_src_path == str(notebook)  # what mkdocs-jupyter converts
     assert wrapped.url == "examples/quickstart.html"
+
+
+class Algo(enum.StrEnum):
+    """A choice for the Typer app below (module level: Typer resolves the annotations)."""
+
+    ppo = "ppo"
+    dqn = "dqn"
+
+
+def test_cli_command_page_renders_choices_ranges_and_examples() -> None:
+    import markdown
+    import typer.main
+
+    app = typer.Typer(rich_markup_mode=None)
+
+    @app.command()
+    def train(
+        algo: Annotated[Algo, typer.Option(help="Algorithm.")] = Algo.ppo,
+        steps: Annotated[int, typer.Option(min=1, help="Time steps.")] = 5,
+    ) -> None:
+        """Train a policy.
+
+        Example: rfseek train --algo ppo --steps 10
+        """
+
+    @app.command()
+    def other() -> None:
+        """Another command (a group needs two)."""
+
+    root = typer.main.get_command(app)
+    root_ctx = root.context_class(root, info_name="rfseek")
+    command = root.get_command(root_ctx, "train")
+    ctx = command.context_class(command, info_name="train", parent=root_ctx)
+    page = markdown.markdown(
+        "\n".join(_hook("cli_pages")._command_markdown(command, ctx, 1)),
+        extensions=["tables", "md_in_html", "fenced_code"],
+    )
+    assert "<h1><code>rfseek train</code></h1>" in page
+    assert "<td><code>--algo &lt;ppo|dqn&gt;</code></td>" in page  # the | keeps its cell
+    assert "<td>Algorithm. [default: ppo]</td>" in page
+    assert "<td>Time steps. [default: 5; x&gt;=1]</td>" in page
+    assert '<code class="language-sh">rfseek train --algo ppo --steps 10\n</code>' in page
