@@ -4,21 +4,26 @@ The tabular learners run inside the compiled episode loop; ``texplore``, ``gradi
 ``bayes``, ``bayes-ptx``, ``bayes-robust`` and the map-free ``bayes-nomap`` and
 ``bayes-robust-nomap`` are ``PythonAgent`` records run by ``rfseek.engine.pyloop`` on the
 same epoch kernel. All of them produce the same per-episode record.
+
+Your own navigators come in by ``agents/plugins.py`` (docs/model.md §4.10): a
+``package.module:factory`` spec, an installed package's entry point in the group
+``rfseek.navigators``, or a ``scheme:rest`` spec (``sb3:policy.zip``); ``make_agent``
+resolves every one of them, and ``agent_names`` lists the installed ones after the built-ins.
 """
 
 from __future__ import annotations
-
-from rfseek.errors import ConfigError
 
 from .base import PythonAgent
 from .bayes import BayesAgent
 from .bayes_robust import RobustBayesAgent
 from .gradient import GradientAgent
+from .plugins import PluginAgent, plugin_names, resolve_agent
 from .tabular import N_ACTIONS, TABLE1_EDGES_DBM, TabularAgent
 from .texplore import TexploreAgent
 from .view import NavigatorView, WallGrid
 
-Agent = TabularAgent | BayesAgent | RobustBayesAgent | GradientAgent | TexploreAgent
+# A navigator's record: the compiled learners' or any Python navigator's (plugins included).
+Agent = TabularAgent | BayesAgent | RobustBayesAgent | GradientAgent | TexploreAgent | PythonAgent
 
 AGENTS: dict[str, Agent] = {
     "q-varying": TabularAgent(learning_rate="varying"),
@@ -37,24 +42,14 @@ AGENTS: dict[str, Agent] = {
 
 
 def agent_names() -> tuple[str, ...]:
-    """Names of the built-in navigators."""
-    return tuple(AGENTS)
+    """Names of the built-in navigators, then those of the installed ones (entry points)."""
+    return (*AGENTS, *plugin_names())
 
 
 def make_agent(name: str, **overrides: object) -> Agent:
-    """A built-in navigator by name, with parameters overridden (e.g. ``alpha=1.0``)."""
-    import dataclasses
-    import difflib
-
-    if name not in AGENTS:
-        close = difflib.get_close_matches(name, AGENTS, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise ConfigError(f"unknown agent {name!r}; choose from {', '.join(AGENTS)}.{hint}")
-    try:
-        return dataclasses.replace(AGENTS[name], **overrides)  # type: ignore[arg-type]
-    except TypeError as exc:
-        fields = ", ".join(f.name for f in dataclasses.fields(AGENTS[name]))
-        raise ConfigError(f"bad parameter for agent {name!r}: {exc}; valid: {fields}") from exc
+    """A navigator by name with parameters overridden (e.g. ``alpha=1.0``): a built-in, an
+    installed one, ``package.module:factory`` or ``scheme:rest`` (``plugins.resolve_agent``)."""
+    return resolve_agent(name, **overrides)
 
 
 __all__ = [
@@ -65,6 +60,7 @@ __all__ = [
     "BayesAgent",
     "GradientAgent",
     "NavigatorView",
+    "PluginAgent",
     "PythonAgent",
     "RobustBayesAgent",
     "TabularAgent",
@@ -72,4 +68,5 @@ __all__ = [
     "WallGrid",
     "agent_names",
     "make_agent",
+    "resolve_agent",
 ]

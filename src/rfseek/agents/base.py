@@ -1,15 +1,33 @@
-"""Navigators that run in Python around the compiled epoch kernel.
+"""Navigators that run in Python around the compiled epoch kernel: the navigator protocol.
 
 The paper's tabular learners run entirely inside the compiled episode loop. Navigators that
 need richer state (a tree model, a particle filter, a planner on the map) implement
 ``Navigator`` instead: the engine's Python episode loop (``rfseek.engine.pyloop``) calls the
 same epoch kernel for the physics and hands the navigator one ``EpochResult`` per epoch.
+This is also the protocol of your own navigator (docs/model.md §4.10):
 
-A navigator is built from a ``NavigatorView`` (``rfseek.agents.view``), not from the episode
-spec: it knows the floor plan's walls, its start and own position (odometry: it knows where it
-flew) and the channel's *model* (``NavigatorView.channel``: path loss, transmit power, fading
-statistics), but never the source position, the oracle or the fading realisation; the view
-does not hold them. Its random draws come from the episode's generator, passed to every call.
+- **A record** (``PythonAgent``): a frozen parameter record with a ``label`` (text) and
+  ``navigator(view, rng)``, which makes a fresh ``Navigator`` for each episode. One record
+  serves every episode of a cell, possibly in several processes: keep episode state in the
+  ``Navigator``, never in the record.
+- **What it receives**: a ``NavigatorView`` (``rfseek.agents.view``), not the episode spec:
+  it knows the floor plan's walls, its start and own position (odometry: it knows where it
+  flew) and the channel's *model* (``NavigatorView.channel``: path loss, transmit power,
+  fading statistics), but never the source position, the oracle or the fading realisation;
+  the view does not hold them. After every epoch, the random first one included,
+  ``observe(result, rng)`` gets that epoch's ``EpochResult``.
+- **What it returns**: ``choose(rng)`` returns the next heading, an integer 0..7 (a·45°
+  counter-clockwise from east); the obstacle rule may fly another (``heading_flown``).
+- **Seeding**: every random draw comes from ``rng``, the episode's generator passed to every
+  call (``engine.batch.episode_rng``), never from a generator of its own; so an episode's
+  result depends on the seed and the episode index only, not on the worker count.
+- **A factory** (for ``--agent package.module:factory`` and the entry-point group
+  ``rfseek.navigators``): a callable taking no arguments, or keyword arguments only (a
+  config table's parameters), that returns the record (``agents/plugins.py``).
+- **Its label in tables**: ``compare`` and the sweep summaries show the name it was given
+  (``package.module:factory`` or the entry point's name); a sweep's cell files use its
+  ``label`` from the config, or the name made file-name safe; ``rfseek fly`` prints the
+  record's own ``label``.
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from rfseek.agents import agent_names
 from rfseek.errors import ConfigError, WriteError
 from rfseek.experiments.compare import DEFAULT_AGENTS, CompareConfig
 from rfseek.experiments.config import RunConfig, validate_run
@@ -108,7 +109,12 @@ def compare_command(
         ),
     ] = "0.5,1,2",
     agents: Annotated[
-        str, typer.Option("--agents", help="Comma-separated navigators (default: all).")
+        str,
+        typer.Option(
+            "--agents",
+            help=f"Comma-separated navigators: {', '.join(agent_names())}, or your own as "
+            "package.module:factory (docs/model.md §4.10).",
+        ),
     ] = ",".join(DEFAULT_AGENTS),
     seed: Annotated[
         int, typer.Option("--seed", help=o.help_for("seed") + " (shared by all cells)")

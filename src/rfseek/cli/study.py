@@ -41,7 +41,8 @@ def robustness_command(
         str,
         typer.Option(
             "--agents",
-            help="Comma-separated navigators to run (default: all but bayes-robust and "
+            help="Comma-separated navigators to run, built-in, installed or "
+            "package.module:factory (default: all built-in ones but bayes-robust and "
             "bayes-robust-nomap, the slow ones; add them with --resume).",
         ),
     ] = ",".join(_STUDY_AGENTS),
@@ -107,6 +108,12 @@ def robustness_command(
         t_max_s=t_max_s, seed=seed,
     )  # fmt: skip
     agent_list = parse_list("--agents", agents, number=False)
+    for name in agent_list:  # each navigator's comparisons live in a folder of its name
+        if "/" in name or "\\" in name:
+            raise ConfigError(
+                f"--agents: {name!r} cannot name a study folder (a path separator); a study "
+                "takes built-in, installed and package.module:factory navigators"
+            )
     check_study_folder(out, config, resume=resume)
     console = Console()
     try:

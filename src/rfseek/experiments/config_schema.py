@@ -19,7 +19,8 @@ from pydantic import (
     model_validator,
 )
 
-from rfseek.agents import AGENTS, TabularAgent, agent_names, make_agent
+from rfseek.agents import AGENTS, TabularAgent, make_agent
+from rfseek.agents.plugins import agent_parameters, check_agent_spec, default_label
 from rfseek.engine import EpisodeSpec
 from rfseek.errors import ConfigError, RfseekError
 from rfseek.params import (
@@ -197,9 +198,18 @@ _Prob = Annotated[
 
 
 class NavigatorConfig(_Record):
-    """One navigator: an agent registry name, a label, and overrides of its parameters."""
+    """One navigator: its name, a label, and overrides of its parameters.
 
-    name: str = Field(description="agent registry name")
+    The name is a built-in's, an installed navigator's (entry point ``rfseek.navigators``),
+    ``package.module:factory`` or ``scheme:rest`` (``agents/plugins.py``, docs/model.md
+    §4.10); it is what a stored sweep records.
+    """
+
+    name: str = Field(
+        min_length=1,
+        max_length=1024,
+        description="navigator: built-in or installed name, or package.module:factory",
+    )
     label: str | None = Field(
         None, pattern=LABEL_PATTERN, description="unique label: letters, digits, . _ + -"
     )
@@ -227,11 +237,11 @@ class NavigatorConfig(_Record):
     @field_validator("name")
     @classmethod
     def _registered(cls, value: str) -> str:
-        names = agent_names()
-        if value not in names:
-            close = difflib.get_close_matches(value, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"unknown navigator {value!r}{hint} (choose from {', '.join(names)})")
+        try:
+            check_agent_spec(value)
+        except ConfigError as exc:
+            text = str(exc).removeprefix(f"navigator {value!r}: ")  # the path names it
+            raise ValueError(text.replace("unknown agent", "unknown navigator", 1)) from None
         return value
 
     @model_validator(mode="after")
@@ -246,8 +256,9 @@ class NavigatorConfig(_Record):
 
     @property
     def resolved_label(self) -> str:
-        """The label, or the registry name when none is given."""
-        return self.label if self.label is not None else self.name
+        """The label, or the name when none is given (``package.module:factory`` made file-name
+        safe: ``package.module-factory``, ``plugins.default_label``)."""
+        return self.label if self.label is not None else default_label(self.name)
 
     def overrides(self) -> dict[str, object]:
         """The agent parameters this table sets."""
@@ -390,10 +401,12 @@ def _load_plan(cfg: MapConfig) -> FloorPlan:
 
 
 def _check_params(k: int, nav: NavigatorConfig) -> None:
-    """Refuse parameters the agent record does not have, naming the closest one."""
-    import dataclasses
-
-    valid = [f.name for f in dataclasses.fields(AGENTS[nav.name]) if f.init]
+    """Refuse parameters the agent record (or a plugin's factory) does not have, naming the
+    closest one."""
+    params = agent_parameters(nav.name)
+    if params is None:  # a factory that takes any keyword
+        return
+    valid = list(params)
     for key in nav.params or {}:
         if key not in valid:
             close = difflib.get_close_matches(key, valid, n=1, cutoff=0.5)
