@@ -281,8 +281,9 @@ def _load_factory(spec: str) -> _Factory:
 def _callable(target: Any, where: str, spec: str) -> Callable[..., Any]:
     if not callable(target):
         raise ConfigError(
-            f"navigator {spec!r}: {where} is a {type(target).__name__}, not a factory; name a "
-            f"function or class that returns a PythonAgent ({DOCS})"
+            f"navigator {spec!r}: {where} is {type(target).__name__} "
+            f"{_one_line(repr(target))[:40]}, not a factory; name a function or class that "
+            f"returns a PythonAgent ({DOCS})"
         )
     return target
 
