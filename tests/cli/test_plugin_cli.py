@@ -110,6 +110,7 @@ def test_plugin_cli_sweep_stores_the_spec_and_resume_refuses_another(
     assert f'name = "{EXAMPLE_SPEC}"' in (out / "config.toml").read_text()
     (row,) = _rows(out / "summary.csv")
     assert (row["navigator"], row["agent"]) == ("my_navigator.agent-make", EXAMPLE_SPEC)
+    assert "your own (docs/model.md §4.10)" in (out / "report.html").read_text()
     again = run_main(["sweep", str(config), "--out", str(out), "--resume"])
     assert again.code == 0, again.text
     assert "0 cells run, 1 already stored" in again.out

@@ -17,7 +17,7 @@ from .base import PythonAgent
 from .bayes import BayesAgent
 from .bayes_robust import RobustBayesAgent
 from .gradient import GradientAgent
-from .plugins import PluginAgent, plugin_names, resolve_agent
+from .plugins import PluginAgent, plugin_names, register_builtins, resolve_agent
 from .tabular import N_ACTIONS, TABLE1_EDGES_DBM, TabularAgent
 from .texplore import TexploreAgent
 from .view import NavigatorView, WallGrid
@@ -39,6 +39,7 @@ AGENTS: dict[str, Agent] = {
     "bayes-nomap": BayesAgent(map_known=False),
     "bayes-robust-nomap": RobustBayesAgent(map_known=False),
 }
+register_builtins(AGENTS)  # the names agents/plugins.py resolves first (built-ins win)
 
 
 def agent_names() -> tuple[str, ...]:

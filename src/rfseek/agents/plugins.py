@@ -29,7 +29,7 @@ import inspect
 import re
 import warnings
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint
 from typing import TYPE_CHECKING, Any
@@ -68,6 +68,18 @@ _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}")
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 MAX_LABEL_CHARS = 64
 DOCS = "docs/model.md §4.10"
+
+
+# The built-in navigators by name: ``rfseek.agents.AGENTS``, handed over by the package's
+# ``__init__`` as it is imported (this module never imports its own package: no cycle).
+_BUILTINS: Mapping[str, TabularAgent | PythonAgent] = {}
+
+
+def register_builtins(agents: Mapping[str, TabularAgent | PythonAgent]) -> None:
+    """Use ``agents`` (the package's ``AGENTS``, the same dict) as the built-in navigators."""
+    global _BUILTINS
+    _BUILTINS = agents
+    _entry_points.cache_clear()
 
 
 class PluginWarning(UserWarning):
@@ -130,12 +142,10 @@ def _entry_points() -> dict[str, EntryPoint]:
     """Installed navigators by name (built-in names, bad names and second copies left out)."""
     from importlib.metadata import entry_points
 
-    from . import AGENTS
-
     found: dict[str, EntryPoint] = {}
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         where = f"{ep.name} = {ep.value!r}" + (f" of {ep.dist.name}" if ep.dist else "")
-        if ep.name in AGENTS:
+        if ep.name in _BUILTINS:
             _warn_once(
                 f"installed navigator {where} has a built-in's name: the built-in "
                 f"{ep.name!r} is used; rename the entry point in that package"
@@ -171,9 +181,7 @@ def refresh_plugins() -> None:
 
 
 def _known_names() -> list[str]:
-    from . import AGENTS
-
-    return [*AGENTS, *plugin_names()]
+    return [*_BUILTINS, *plugin_names()]
 
 
 def _unknown(spec: str) -> ConfigError:
@@ -256,6 +264,11 @@ def _load_factory(spec: str) -> _Factory:
                 f"navigator {spec!r} needs rfseek's {extra} extra ({module_name} cannot be "
                 f"imported: {_one_line(exc)}); install it: pip install 'rfseek[{extra}]'"
             ) from None
+        except Exception as exc:
+            raise ConfigError(
+                f"navigator {spec!r}: importing {module_name!r} failed ({type(exc).__name__}: "
+                f"{_one_line(exc)})"
+            ) from None
         return _Factory(_callable(_attribute(module, attr, spec), target, spec), target, (rest,))
     if sep:
         if not (_dotted(head) and _dotted(rest)):
@@ -331,15 +344,13 @@ def resolve_agent(spec: str, **overrides: object) -> TabularAgent | PythonAgent:
     """
     import dataclasses
 
-    from . import AGENTS
-
     if not isinstance(spec, str) or not spec.strip():
         raise ConfigError(f"a navigator is named by a non-empty text, got {spec!r}")
-    if spec in AGENTS:
+    if spec in _BUILTINS:
         try:
-            return dataclasses.replace(AGENTS[spec], **overrides)  # type: ignore[type-var]
+            return dataclasses.replace(_BUILTINS[spec], **overrides)  # type: ignore[type-var]
         except TypeError as exc:
-            fields = ", ".join(f.name for f in dataclasses.fields(AGENTS[spec]))  # type: ignore[arg-type]
+            fields = ", ".join(f.name for f in dataclasses.fields(_BUILTINS[spec]))  # type: ignore[arg-type]
             raise ConfigError(f"bad parameter for agent {spec!r}: {exc}; valid: {fields}") from exc
     factory = _load_factory(spec)
     sig = _signature(factory.call)
@@ -386,11 +397,9 @@ def _parameter_text(sig: inspect.Signature, skip: int) -> str:
 
 def check_agent_spec(spec: str) -> None:
     """Refuse a spec that names no navigator (imports its module; does not call the factory)."""
-    from . import AGENTS
-
     if not isinstance(spec, str) or not spec.strip():
         raise ConfigError(f"a navigator is named by a non-empty text, got {spec!r}")
-    if spec not in AGENTS:
+    if spec not in _BUILTINS:
         _load_factory(spec)
 
 
@@ -398,10 +407,8 @@ def agent_parameters(spec: str) -> tuple[str, ...] | None:
     """The parameters a navigator's table may set (None: its factory takes any keyword)."""
     import dataclasses
 
-    from . import AGENTS
-
-    if spec in AGENTS:
-        return tuple(f.name for f in dataclasses.fields(AGENTS[spec]) if f.init)  # type: ignore[arg-type]
+    if spec in _BUILTINS:
+        return tuple(f.name for f in dataclasses.fields(_BUILTINS[spec]) if f.init)  # type: ignore[arg-type]
     factory = _load_factory(spec)
     sig = _signature(factory.call)
     if sig is None:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rfseek.agents import TabularAgent
+from rfseek.agents import AGENTS, TabularAgent
 
 from .config import SweepConfig, build_cells
 from .presets import paper_preset
@@ -123,7 +123,8 @@ def navigator_rows(config: SweepConfig) -> list[NavigatorRow]:
         seen.add(cell.navigator)
         ag = cell.spec.agent
         if not isinstance(ag, TabularAgent):
-            rows.append(NavigatorRow(cell.navigator, cell.agent, "—", "—", "—", "—", "rfseek"))
+            origin = "your own (docs/model.md §4.10)" if cell.agent not in AGENTS else "rfseek"
+            rows.append(NavigatorRow(cell.navigator, cell.agent, "—", "—", "—", "—", origin))
             continue
         if ag.kind == "random-walk":
             rate, src = "—", "rfseek baseline"
