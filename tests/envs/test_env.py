@@ -191,7 +191,7 @@ def test_env_info_keys_and_units() -> None:
     _, info = env.reset(seed=5)
     keys = {
         "x_m", "y_m", "distance_m", "time_s", "rss_dbm", "state", "samples_dbm",
-        "heading_chosen", "heading_flown", "redraws", "flown_m", "reached_source",
+        "heading_chosen", "heading_flown", "redraws", "flown_m", "reached_source", "is_success",
     }  # fmt: skip
     assert set(info) == keys
     assert info["time_s"] == 0.5 and info["samples_dbm"].shape == (50,)

@@ -30,6 +30,7 @@ __all__ = [
     "RSS_BELOW_TX_DB",
     "action_space",
     "box_bounds",
+    "box_bounds_for_power",
     "box_observation",
     "build_spec",
     "check_action",
@@ -188,7 +189,15 @@ def action_space() -> spaces.Discrete:
 
 def box_bounds(spec: EpisodeSpec) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
     """Bounds of the box observation [P̄ dBm, last reward dB], shape (2,) each."""
-    p_tx = float(spec.channel.p_tx_dbm)
+    return box_bounds_for_power(spec.channel.p_tx_dbm)
+
+
+def box_bounds_for_power(
+    p_tx_dbm: float,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+    """``box_bounds`` of a channel with transmit power ``p_tx_dbm`` [dBm] (what a navigator's
+    view knows: the trained-policy navigator builds the env's observation from it)."""
+    p_tx = float(p_tx_dbm)
     span = RSS_BELOW_TX_DB + RSS_ABOVE_TX_DB
     low = np.array([p_tx - RSS_BELOW_TX_DB, -span], dtype=np.float32)
     high = np.array([p_tx + RSS_ABOVE_TX_DB, span], dtype=np.float32)

@@ -107,7 +107,10 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
     distance to the source [m]), ``time_s`` (flight time [s]), ``rss_dbm`` (P̄, unclipped
     [dBm]), ``state`` (0-based Table 1 state), ``samples_dbm`` ((n,) float64, the epoch's RSS
     samples [dBm]), ``heading_chosen``, ``heading_flown``, ``redraws`` (blocked headings
-    re-drawn), ``flown_m`` [m], ``reached_source`` (the epoch met the success rule).
+    re-drawn), ``flown_m`` [m], ``reached_source`` (the epoch met the success rule),
+    ``is_success`` (the episode ended at the source: ``terminated``; False after ``reset``
+    and on a truncation), the key SB3's ``Monitor`` and ``EvalCallback`` read at an episode's
+    end.
 
     ## Arguments
 
@@ -257,6 +260,7 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         info = self._info(
             e.heading_chosen, e.heading_flown, e.flown_m, e.redraws, bool(e.terminated)
         )
+        info["is_success"] = False  # the episode goes on after reset, whatever it reached
         return self._observation(), info
 
     def step(
@@ -289,6 +293,7 @@ class RfSeekEnv(gym.Env[ObsType, np.int64]):
         if terminated or truncated:
             self._ended = "terminated" if terminated else "truncated"
         info = self._info(chosen, e.heading_flown, e.flown_m, e.redraws, bool(terminated))
+        info["is_success"] = bool(terminated)
         return self._observation(), self._reward, bool(terminated), bool(truncated), info
 
     def render(self) -> npt.NDArray[np.uint8] | str | None:

@@ -1,115 +1,239 @@
-"""Train a Stable-Baselines3 agent on ``RfSeek-v0`` and compare it with the random walk.
+"""Train a Stable-Baselines3 policy on ``RfSeek-v0`` and save it with its world (``sb3`` extra).
 
-Needs the ``sb3`` extra (``stable-baselines3`` and ``torch``; install a CPU torch wheel first).
-Example::
+The library face of ``rfseek train``: ``TrainConfig`` (algorithm, steps, sub-environments,
+observation: the one declaration of these parameters, which the command reads) and
+``train_policy(world, train, out)``, which trains PPO or DQN on the native vector env through
+``Sb3VecEnv`` and writes an SB3 model file with rfseek's entry (``rfseek.agents.sb3_policy``):
+the algorithm, observation, hyper-parameters, world and versions it was trained with. Fly it
+with ``rfseek.agents.sb3_policy.load_policy`` like any navigator; its statistics are the
+engine's (``rfseek.engine.summarize``: truncated episodes censored, never counted at T_max).
 
-    python -m rfseek.envs.sb3 --plan toy --timesteps 20000
-
-trains DQN on the toy map (Table 1 states, the paper's reward) and prints the mean flight
-time and success rate of the greedy policy against the random walk on the same episodes.
+Seeding: the world's ``seed`` seeds SB3 (``set_random_seed``: Python, numpy and torch) and the
+environments (sub-environment i has root seed ``seed + i``). Torch runs on the CPU with
+``torch_threads`` threads (default 1) during training, so the same seed gives the same policy
+on the same machine and library versions.
 """
 
 from __future__ import annotations
 
-import argparse
-from dataclasses import dataclass
-from typing import Any
+import contextlib
+import datetime
+import os
+import platform
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any, Literal
 
-import numpy as np
+from pydantic import Field, ValidationError
 
-from .rfseek_env import RfSeekEnv
+from rfseek.agents.sb3_policy import check_sb3_installed, view_record, write_policy_meta
+from rfseek.errors import ConfigError
+from rfseek.experiments.config import RunConfig
+from rfseek.outputs import atomic_path
+from rfseek.params import Record, bounded, describe_error
 
-__all__ = ["Evaluation", "evaluate", "greedy_policy", "main", "random_walk_policy", "train_dqn"]
+__all__ = [
+    "HYPERPARAMETERS",
+    "MAX_SB3_SEED",
+    "MAX_TIMESTEPS",
+    "TrainConfig",
+    "TrainResult",
+    "train_policy",
+    "validate_train",
+]
 
-EVAL_SEED = 10_000  # root seed of the evaluation episodes (training uses others)
+MAX_TIMESTEPS = 100_000_000  # epochs over all sub-environments (days on a laptop)
+MAX_N_ENVS = 256
+MAX_SB3_SEED = 2**32 - 1  # SB3 seeds numpy's legacy generator, which takes 32 bits
 
-
-@dataclass(frozen=True)
-class Evaluation:
-    """Outcomes of evaluation episodes (arrays of shape (n_episodes,))."""
-
-    time_s: np.ndarray  # flight time at success, or T_max when truncated [s]
-    success: np.ndarray  # bool: terminated at the source
-
-    @property
-    def mean_time_s(self) -> float:
-        """Mean flight time, truncated episodes counted at T_max [s] (a lower bound)."""
-        return float(self.time_s.mean())
-
-    @property
-    def success_rate(self) -> float:
-        """Fraction of episodes that found the source."""
-        return float(self.success.mean())
-
-
-def random_walk_policy(seed: int = 0) -> Any:
-    """A uniform heading each step, drawn from its own generator (the random-walk floor)."""
-    rng = np.random.default_rng(seed)
-    return lambda _obs: int(rng.integers(0, 8))
-
-
-def evaluate(env: RfSeekEnv, policy: Any, n_episodes: int, seed: int = EVAL_SEED) -> Evaluation:
-    """Fly episodes 0..n−1 of root ``seed`` with ``policy(obs) -> heading``."""
-    times = np.empty(n_episodes)
-    success = np.zeros(n_episodes, dtype=np.bool_)
-    obs, info = env.reset(seed=seed)
-    for k in range(n_episodes):
-        if k:
-            obs, info = env.reset()
-        terminated = truncated = False
-        while not (terminated or truncated):
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-        times[k], success[k] = info["time_s"], terminated
-    return Evaluation(time_s=times, success=success)
-
-
-def train_dqn(env: RfSeekEnv, timesteps: int, seed: int = 0, **dqn_kwargs: Any) -> Any:
-    """A DQN (Stable-Baselines3) trained on ``env`` for ``timesteps`` steps; returns the model."""
-    from stable_baselines3 import DQN
-
-    options: dict[str, Any] = {
+# The hyper-parameters of each algorithm (SB3's defaults where not listed): small MLPs for a
+# 10-state or 2-number observation; γ = 0.95 weighs about 20 epochs ahead.
+HYPERPARAMETERS: dict[str, dict[str, Any]] = {
+    "ppo": {
+        "learning_rate": 3e-4,
+        "n_steps": 256,
+        "batch_size": 256,
+        "n_epochs": 4,
+        "gamma": 0.95,
+        "ent_coef": 0.01,
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+    "dqn": {
+        "learning_rate": 1e-3,
+        "buffer_size": 100_000,
         "learning_starts": 1000,
         "exploration_fraction": 0.3,
         "exploration_final_eps": 0.05,
         "target_update_interval": 500,
         "gamma": 0.95,
-        "learning_rate": 1e-3,
         "policy_kwargs": {"net_arch": [64, 64]},
-        "verbose": 0,
-    }
-    options.update(dqn_kwargs)
-    env.reset(seed=seed)
-    model = DQN("MlpPolicy", env, seed=seed, **options)
-    model.learn(total_timesteps=timesteps)
-    return model
+    },
+}
 
 
-def greedy_policy(model: Any) -> Any:
-    """The trained model's greedy heading for an observation."""
-    return lambda obs: int(model.predict(obs, deterministic=True)[0])
+class TrainConfig(Record):
+    """How a policy is trained (the world it flies is a ``RunConfig``)."""
+
+    algo: Literal["ppo", "dqn"] = Field("ppo", description="SB3 algorithm")
+    timesteps: int = bounded(
+        "training epochs over all sub-environments", "", 1, MAX_TIMESTEPS, lo_open=False,
+        default=100_000,
+    )  # fmt: skip
+    n_envs: int = bounded(
+        "sub-environments of the native vector env", "", 1, MAX_N_ENVS, lo_open=False, default=8
+    )
+    observation: Literal["discrete", "box"] = Field(
+        "discrete", description="observation: discrete (Table 1 state) or box ([P̄, reward])"
+    )
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Train DQN and print it against the random walk."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--plan", default="toy")
-    parser.add_argument("--timesteps", type=int, default=20_000)
-    parser.add_argument("--t-max-s", type=float, default=200.0)
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
+def validate_train(data: dict[str, Any], names: dict[str, str] | None = None) -> TrainConfig:
+    """``data`` as a ``TrainConfig``; every problem in one line (options named by ``names``)."""
+    try:
+        return TrainConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(
+            "; ".join(describe_error(e, TrainConfig, names or {}) for e in exc.errors())
+        ) from None
+
+
+class TrainResult(Record):
+    """What ``train_policy`` wrote: the file, its steps and the wall time training took."""
+
+    path: str
+    timesteps: int
+    wall_s: float  # training only, not loading or saving [s]
+    episodes: int  # episodes finished during training
+    success_rate: float | None  # over the last (up to 100) of them
+
+
+def _world_data(world: RunConfig) -> dict[str, Any]:
+    """The world part of a ``RunConfig`` (no navigator, no episode count) as JSON data."""
+    return world.model_dump(mode="json", exclude={"navigator", "episodes"})
+
+
+@contextlib.contextmanager
+def _torch_threads(n: int) -> Iterator[None]:
     import torch
 
-    torch.set_num_threads(1)  # a tiny MLP: one thread is fastest
-    env = RfSeekEnv(args.plan, t_max_s=args.t_max_s)
-    model = train_dqn(env, args.timesteps, seed=args.seed)
-    for name, policy in (("dqn", greedy_policy(model)), ("random-walk", random_walk_policy())):
-        result = evaluate(env, policy, args.episodes)
-        print(
-            f"{name:12s} mean time {result.mean_time_s:7.1f} s  "
-            f"success {100 * result.success_rate:5.1f} %"
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def train_policy(
+    world: RunConfig,
+    train: TrainConfig,
+    out: str | os.PathLike[str],
+    *,
+    progress: Callable[[int, int, float | None], None] | None = None,
+    torch_threads: int = 1,
+) -> TrainResult:
+    """Train ``train.algo`` in ``world`` for ``train.timesteps`` epochs and write it to ``out``.
+
+    ``out`` must end in ``.zip`` and is written atomically (``rfseek.outputs``; the caller
+    checks overwriting). ``progress(steps_done, episodes_done, success_rate)`` is called after
+    every vector step (success rate over the last 100 finished episodes, None before one).
+    """
+    check_sb3_installed("rfseek train")
+    if Path(out).suffix != ".zip":
+        raise ConfigError(f"--out {os.fspath(out)!r}: a policy file must end in .zip")
+    if world.seed > MAX_SB3_SEED:
+        raise ConfigError(
+            f"--seed {world.seed}: training seeds SB3, which takes 0 … {MAX_SB3_SEED} "
+            "(numpy's legacy generator); pick a smaller seed"
         )
+    spec = world.build_spec()
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from .sb3_vec import Sb3VecEnv
+
+    env = VecMonitor(
+        Sb3VecEnv(
+            train.n_envs,
+            plan=spec.plan,
+            speed_mps=spec.speed_mps,
+            window_s=spec.window_s,
+            channel=spec.channel,
+            obstacle_rule=spec.obstacle_rule,
+            stop_margin_m=spec.stop_margin_m,
+            success=spec.success,
+            success_radius_m=spec.success_radius_m,
+            t_max_s=spec.t_max_s,
+            observation=train.observation,
+        )
+    )
+    hyper = HYPERPARAMETERS[train.algo]
+    counts = {"episodes": 0}
+
+    class Progress(BaseCallback):
+        def _on_step(self) -> bool:
+            counts["episodes"] += int(self.locals["dones"].sum())
+            if progress is not None:
+                progress(self.num_timesteps, counts["episodes"], _success_rate(self.model))
+            return True
+
+    with _torch_threads(torch_threads):
+        cls = {"ppo": PPO, "dqn": DQN}[train.algo]
+        model = cls("MlpPolicy", env, seed=world.seed, device="cpu", verbose=0, **hyper)
+        start = time.perf_counter()
+        model.learn(total_timesteps=train.timesteps, callback=Progress())
+        wall_s = time.perf_counter() - start
+    env.close()
+    rate = _success_rate(model)
+    meta = {
+        "algo": train.algo,
+        "observation": train.observation,
+        "timesteps": int(model.num_timesteps),
+        "n_envs": train.n_envs,
+        "seed": world.seed,
+        "hyperparameters": hyper,
+        "world": _world_data(world),
+        "view": view_record(spec.navigator_view),
+        "training": {
+            "wall_s": round(wall_s, 3),
+            "episodes": counts["episodes"],
+            "success_rate_last_100": rate,
+            "torch_threads": torch_threads,
+            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "versions": _versions(),
+        },
+    }
+    with atomic_path(out) as tmp:
+        model.save(tmp)
+        write_policy_meta(tmp, meta)
+    return TrainResult(
+        path=os.fspath(out),
+        timesteps=int(model.num_timesteps),
+        wall_s=wall_s,
+        episodes=counts["episodes"],
+        success_rate=rate,
+    )
 
 
-if __name__ == "__main__":
-    main()
+def _success_rate(model: Any) -> float | None:
+    """Share of successes over SB3's last (up to 100) finished episodes (``is_success``)."""
+    buffer = getattr(model, "ep_success_buffer", None)
+    if not buffer:
+        return None
+    return float(sum(bool(x) for x in buffer) / len(buffer))
+
+
+def _versions() -> dict[str, str]:
+    import stable_baselines3
+    import torch
+
+    from rfseek import __version__
+
+    return {
+        "rfseek": __version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "python": platform.python_version(),
+    }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -44,6 +45,7 @@ INFO_KEYS = (
     "redraws",
     "flown_m",
     "reached_source",
+    "is_success",
 )
 
 
@@ -330,7 +332,10 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
         info: dict[str, Any] = {
             "x_m": self._x.copy(),
             "y_m": self._y.copy(),
-            "distance_m": np.hypot(self._x - sx, self._y - sy),
+            # math.hypot, as the single env: np.hypot may differ from it in the last bit
+            "distance_m": np.array(
+                [math.hypot(x - sx, y - sy) for x, y in zip(self._x, self._y, strict=True)]
+            ),
             "time_s": self._t.copy(),
             "rss_dbm": self._mean.copy(),
             "state": self._state.copy(),
@@ -340,6 +345,7 @@ class RfSeekVectorEnv(VectorEnv[Any, npt.NDArray[np.int64], Any]):
             "redraws": redraws,
             "flown_m": flown,
             "reached_source": reached,
+            "is_success": terminated.copy(),  # the episode ended at the source (SB3's key)
         }
         for key in INFO_KEYS:
             info[f"_{key}"] = active.copy()
