@@ -23,16 +23,16 @@ from rfseek.world import load_map
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
-from rfseek.agents import sb3_policy  # noqa: E402
-from rfseek.agents.base import PythonAgent  # noqa: E402
-from rfseek.agents.sb3_policy import (  # noqa: E402
+from rfseek.agents import sb3_policy
+from rfseek.agents.base import PythonAgent
+from rfseek.agents.sb3_policy import (
     META_ENTRY,
     PolicyWorldWarning,
     Sb3Policy,
     load_policy,
     world_differences,
 )
-from rfseek.envs.sb3 import train_policy, validate_train  # noqa: E402
+from rfseek.envs.sb3 import train_policy, validate_train
 
 WORLD = {"map": {"name": "toy"}, "episode": {"t_max_s": 60.0}, "seed": 3}
 

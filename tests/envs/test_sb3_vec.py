@@ -13,9 +13,9 @@ from rfseek.errors import ConfigError
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
-from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
-from rfseek.envs.sb3_vec import Sb3VecEnv  # noqa: E402
+from rfseek.envs.sb3_vec import Sb3VecEnv
 
 # Short episodes (T_max 30 s, the source 6 m down the toy map's corridor from the start): a
 # random walk both finds it and times out within 300 steps.
@@ -116,7 +116,7 @@ def test_sb3_vec_monitor_counts_episodes_and_is_success() -> None:
     rng = np.random.default_rng(4)
     episodes = []
     for _ in range(200):
-        _, _, dones, infos = env.step(rng.integers(0, 8, 2))
+        infos = env.step(rng.integers(0, 8, 2))[3]
         episodes += [info for info in infos if "episode" in info]
     assert {info["is_success"] for info in episodes} == {True, False}
     for info in episodes:
