@@ -89,6 +89,15 @@ def test_sb3_navigator_flies_the_envs_episode_to_the_last_bit(
         assert result.epochs[k] == steps + 1  # the random first epoch counts
 
 
+def test_sb3_navigator_discrete_headings_are_predict_per_state(
+    policies: dict[str, Path],
+) -> None:
+    agent = load_policy(str(policies["dqn"]))
+    model = sb3_policy._model(agent.path, agent.algo)
+    table = sb3_policy._state_headings(agent.path, model)
+    assert table == tuple(int(model.predict(s, deterministic=True)[0]) for s in range(10))
+
+
 def test_sb3_navigator_loads_the_model_once_per_process(
     policies: dict[str, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -10,8 +10,10 @@ an ``Sb3Policy``, a frozen ``PythonAgent`` holding the path; the engine's Python
 model once per process, builds the observation from each ``EpochResult`` exactly as
 ``RfSeekEnv`` does (``Discrete``: the 0-based Table 1 state; ``box``: [P̄, last reward]
 clipped by ``rfseek.envs.config.box_observation`` to the bounds of the world's P_tx) and flies
-``model.predict(obs, deterministic=True)``. It draws nothing from the episode's generator, so
-a policy's episode is the env's episode of the same seed and headings, to the last bit.
+``model.predict(obs, deterministic=True)`` (on the 10 Table 1 states: asked once per state and
+remembered, the same answer as asking every epoch). It draws nothing from the episode's
+generator, so a policy's episode is the env's episode of the same seed under that policy, to
+the last bit.
 
 Another world: flying a policy in a world other than its training world (another map, speed,
 window, T_max, obstacle rule or channel) is allowed (it measures how the policy generalises)
@@ -65,6 +67,7 @@ FORMAT = "rfseek-sb3-policy"
 FORMAT_VERSION = 1
 ALGOS = ("ppo", "dqn")
 OBSERVATIONS = ("discrete", "box")  # as rfseek.envs.config.OBSERVATIONS
+N_STATES = 10  # the discrete observation: Table 1 states 0 … 9 (rfseek.envs.config.N_STATES)
 SB3_EXTRA_HINT = (
     "install the sb3 extra: pip install 'rfseek[sb3]' (a CPU build of torch first, e.g. "
     "pip install torch==2.13.0)"
@@ -237,7 +240,9 @@ class Sb3Policy:
                     ),
                     stacklevel=2,
                 )
-        return Sb3Navigator(_model(self.path, self.algo), self.observation, view)
+        model = _model(self.path, self.algo)
+        table = _state_headings(self.path, model) if self.observation == "discrete" else None
+        return Sb3Navigator(model, self.observation, view, table)
 
 
 _WARNED: set[tuple[str, tuple[str, ...]]] = set()
@@ -257,6 +262,27 @@ def _model(path: str, algo: str) -> Any:
         model = cls.load(path, device="cpu")
         _MODELS[key] = model
     return model
+
+
+_HEADINGS: dict[tuple[str, int], tuple[int, ...]] = {}
+
+
+def _state_headings(path: str, model: Any) -> tuple[int, ...]:
+    """``predict(s, deterministic=True)`` for each of the 10 states, asked once per model.
+
+    A deterministic policy on ``Discrete(10)`` is a function of the state alone, so the
+    navigator reads its heading here instead of running the network every epoch (each state
+    asked on its own, exactly as the per-epoch call would ask it).
+    """
+    key = (path, id(model))
+    table = _HEADINGS.get(key)
+    if table is None:
+        table = tuple(
+            int(np.asarray(model.predict(s, deterministic=True)[0]).reshape(-1)[0])
+            for s in range(N_STATES)
+        )
+        _HEADINGS[key] = table
+    return table
 
 
 def world_differences(policy: Sb3Policy, view: NavigatorView) -> list[str]:
@@ -288,11 +314,18 @@ def load_policy(path: str) -> Sb3Policy:
 class Sb3Navigator(Navigator):
     """One episode of a trained policy: the env's observation in, the greedy heading out."""
 
-    def __init__(self, model: Any, observation: str, view: NavigatorView) -> None:
+    def __init__(
+        self,
+        model: Any,
+        observation: str,
+        view: NavigatorView,
+        state_headings: tuple[int, ...] | None = None,
+    ) -> None:
         from rfseek.envs.config import box_bounds_for_power
 
         self._model = model
         self._kind = observation
+        self._state_headings = state_headings  # discrete: the policy's heading per state
         self._low, self._high = box_bounds_for_power(view.channel.p_tx_dbm)
         self._obs: int | np.ndarray | None = None
 
@@ -309,5 +342,7 @@ class Sb3Navigator(Navigator):
         """The policy's deterministic heading for the last observation."""
         if self._obs is None:
             raise ConfigError("choose() before the first observe(): the engine calls observe first")
+        if self._state_headings is not None and isinstance(self._obs, int):
+            return self._state_headings[self._obs]
         action, _ = self._model.predict(self._obs, deterministic=True)
         return int(np.asarray(action).reshape(-1)[0])

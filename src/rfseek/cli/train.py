@@ -75,7 +75,7 @@ def train_command(
             f"--out {str(out)!r}: a policy file must end in .zip, e.g. --out policy.zip"
         )
     check_outputs([("--out", out)], force=force)
-    console = Console()
+    console = Console(soft_wrap=True)  # paths and the summary on one line each
     world = (
         f"{cfg.map.name} · v = {cfg.speed_mps:g} m/s · T_S = {cfg.window_s:g} s · "
         f"{train.observation} observation"
@@ -98,7 +98,8 @@ def train_command(
 
         result = train_policy(cfg, train, out, progress=report)
     rate = "" if result.success_rate is None else (
-        f", {result.success_rate:.0%} success over the last {min(result.episodes, 100)}"
+        f", {result.success_rate:.0%} success over the last {min(result.episodes, 100)}, "
+        "exploring; judge the policy by flying it"
     )  # fmt: skip
     console.print(
         f"{train.algo.upper()} trained {result.timesteps} steps on {world} in "
