@@ -32,6 +32,7 @@ from rfseek.agents.sb3_policy import (
     load_policy,
     world_differences,
 )
+from rfseek.cli.train import world_record
 from rfseek.envs.sb3 import train_policy, validate_train
 
 WORLD = {"map": {"name": "toy"}, "episode": {"t_max_s": 60.0}, "seed": 3}
@@ -48,7 +49,7 @@ def policies(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         train = validate_train(
             {"algo": algo, "timesteps": steps, "n_envs": 2, "observation": observation}
         )
-        train_policy(world, train, path)
+        train_policy(world.build_spec(), train, path, seed=world.seed, world=world_record(world))
         out[algo] = path
     return out
 

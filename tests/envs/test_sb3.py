@@ -16,13 +16,20 @@ from rfseek.agents import make_agent
 from rfseek.engine import run_batch, summarize
 from rfseek.envs import RfSeekEnv
 from rfseek.errors import ConfigError
-from rfseek.experiments.config import validate_run
+from rfseek.experiments.config import RunConfig, validate_run
 
 sb3 = pytest.importorskip("stable_baselines3")
 torch = pytest.importorskip("torch")
 
 from rfseek.agents.sb3_policy import load_policy  # noqa: E402
-from rfseek.envs.sb3 import train_policy, validate_train  # noqa: E402
+from rfseek.cli.train import world_record  # noqa: E402
+from rfseek.envs.sb3 import TrainConfig, train_policy, validate_train  # noqa: E402
+
+
+def _train(world: RunConfig, train: TrainConfig, path: Path, seed: int | None = None) -> None:
+    """``rfseek train``'s call: the world's spec, its seed and its record."""
+    seed = world.seed if seed is None else seed
+    train_policy(world.build_spec(), train, path, seed=seed, world=world_record(world))
 
 
 @pytest.mark.parametrize("observation", ["discrete", "box"])
@@ -48,7 +55,7 @@ def test_train_policy_same_seed_gives_the_same_policy(
     params = {}
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
         world = validate_run({"map": {"name": "toy"}, "episode": {"t_max_s": 60.0}, "seed": seed})
-        train_policy(world, train, tmp_path / f"{name}.zip")
+        _train(world, train, tmp_path / f"{name}.zip")
         params[name] = _parameters(tmp_path / f"{name}.zip", algo)
     assert params["a"].keys() == params["c"].keys()
     assert all(torch.equal(params["a"][k], params["b"][k]) for k in params["a"])
@@ -59,9 +66,9 @@ def test_train_policy_refuses_in_one_line(tmp_path: Path) -> None:
     train = validate_train({"timesteps": 10})
     world = validate_run({"map": {"name": "toy"}})
     with pytest.raises(ConfigError, match=r"must end in \.zip"):
-        train_policy(world, train, tmp_path / "policy.bin")
+        _train(world, train, tmp_path / "policy.bin")
     with pytest.raises(ConfigError, match="--seed 4294967296"):
-        train_policy(world.model_copy(update={"seed": 2**32}), train, tmp_path / "p.zip")
+        _train(world, train, tmp_path / "p.zip", seed=2**32)
     with pytest.raises(ConfigError, match="--timesteps") as info:
         validate_train({"timesteps": 0}, names={"timesteps": "--timesteps"})
     assert "\n" not in str(info.value)
@@ -72,7 +79,7 @@ def test_train_policy_refuses_in_one_line(tmp_path: Path) -> None:
 def test_sb3_dqn_beats_random_walk_on_toy_map(tmp_path: Path) -> None:
     world = validate_run({"map": {"name": "toy"}, "episode": {"t_max_s": 200.0}, "seed": 0})
     train = validate_train({"algo": "dqn", "timesteps": 20_000, "n_envs": 4})
-    train_policy(world, train, tmp_path / "dqn.zip")
+    _train(world, train, tmp_path / "dqn.zip")
     spec = world.build_spec()
     learned = summarize(
         run_batch(dataclasses.replace(spec, agent=load_policy(str(tmp_path / "dqn.zip"))),

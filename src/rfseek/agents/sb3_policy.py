@@ -9,7 +9,8 @@ an ``Sb3Policy``, a frozen ``PythonAgent`` holding the path; the engine's Python
 (``rfseek.engine.pyloop``) then asks it for a navigator each episode. The navigator loads the
 model once per process, builds the observation from each ``EpochResult`` exactly as
 ``RfSeekEnv`` does (``Discrete``: the 0-based Table 1 state; ``box``: [P̄, last reward]
-clipped by ``rfseek.envs.config.box_observation`` to the bounds of the world's P_tx) and flies
+clipped by ``rfseek.agents.observation.box_observation``, the env's own, to the bounds of the
+world's P_tx) and flies
 ``model.predict(obs, deterministic=True)`` (on the 10 Table 1 states: asked once per state and
 remembered, the same answer as asking every epoch). It draws nothing from the episode's
 generator, so a policy's episode is the env's episode of the same seed under that policy, to
@@ -43,6 +44,7 @@ import numpy as np
 from rfseek.errors import ConfigError
 
 from .base import EpochResult, Navigator
+from .observation import box_bounds_for_power, box_observation
 
 if TYPE_CHECKING:
     from .view import NavigatorView
@@ -321,8 +323,6 @@ class Sb3Navigator(Navigator):
         view: NavigatorView,
         state_headings: tuple[int, ...] | None = None,
     ) -> None:
-        from rfseek.envs.config import box_bounds_for_power
-
         self._model = model
         self._kind = observation
         self._state_headings = state_headings  # discrete: the policy's heading per state
@@ -334,8 +334,6 @@ class Sb3Navigator(Navigator):
         if self._kind == "discrete":
             self._obs = int(result.state)
             return
-        from rfseek.envs.config import box_observation
-
         self._obs = box_observation(result.rss_avg_dbm, result.reward_db, self._low, self._high)
 
     def choose(self, rng: np.random.Generator) -> int:

@@ -29,6 +29,12 @@ _TRAIN_FLAGS = {"algo": "--algo", "timesteps": "--timesteps", "n_envs": "--n-env
                 "observation": "--observation"}  # fmt: skip
 
 
+def world_record(cfg: RunConfig) -> dict[str, Any]:
+    """The world of ``cfg`` (no navigator, no episode count) as JSON data for a policy file;
+    ``rfseek.experiments.config.validate_run`` reads it back."""
+    return cfg.model_dump(mode="json", exclude={"navigator", "episodes"})
+
+
 def _help(name: str) -> str:
     """The help text of TrainConfig field ``name``: its rule (bounds) from the one schema."""
     return str(TrainConfig.model_fields[name].description or "")
@@ -75,6 +81,7 @@ def train_command(
             f"--out {str(out)!r}: a policy file must end in .zip, e.g. --out policy.zip"
         )
     check_outputs([("--out", out)], force=force)
+    spec = cfg.build_spec()
     console = Console(soft_wrap=True)  # paths and the summary on one line each
     world = (
         f"{cfg.map.name} · v = {cfg.speed_mps:g} m/s · T_S = {cfg.window_s:g} s · "
@@ -96,7 +103,9 @@ def train_command(
             bar.update(task, completed=min(steps, train.timesteps),
                        status=f"{episodes} episodes{rate}")  # fmt: skip
 
-        result = train_policy(cfg, train, out, progress=report)
+        result = train_policy(
+            spec, train, out, seed=cfg.seed, world=world_record(cfg), progress=report
+        )
     rate = "" if result.success_rate is None else (
         f", {result.success_rate:.0%} success over the last {min(result.episodes, 100)}, "
         "exploring; judge the policy by flying it"

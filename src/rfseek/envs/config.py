@@ -11,6 +11,12 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from rfseek.agents.observation import (
+    RSS_ABOVE_TX_DB,
+    RSS_BELOW_TX_DB,
+    box_bounds_for_power,
+    box_observation,
+)
 from rfseek.agents.tabular import TabularAgent
 from rfseek.engine.kernel import N_HEADINGS, TIME_EPS_S
 from rfseek.engine.spec import EpisodeSpec
@@ -45,11 +51,6 @@ __all__ = [
 OBSERVATIONS = ("discrete", "box")
 N_STATES = 10  # Table 1 states s = 1..10, observed 0-based
 RESET_OPTIONS = ("start_m", "source_m")
-# The box observation's RSS bound [dB] relative to P_tx: the strongest reading (1 m from the
-# source, a +15 dB constructive peak of 32 sinusoids) is about P_tx − 0.3 dB; a window hovering
-# in a deep null can sink far, but not in practice below P_tx − 200 dB.
-RSS_BELOW_TX_DB = 200.0
-RSS_ABOVE_TX_DB = 30.0
 
 
 def build_spec(
@@ -192,18 +193,6 @@ def box_bounds(spec: EpisodeSpec) -> tuple[npt.NDArray[np.float32], npt.NDArray[
     return box_bounds_for_power(spec.channel.p_tx_dbm)
 
 
-def box_bounds_for_power(
-    p_tx_dbm: float,
-) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
-    """``box_bounds`` of a channel with transmit power ``p_tx_dbm`` [dBm] (what a navigator's
-    view knows: the trained-policy navigator builds the env's observation from it)."""
-    p_tx = float(p_tx_dbm)
-    span = RSS_BELOW_TX_DB + RSS_ABOVE_TX_DB
-    low = np.array([p_tx - RSS_BELOW_TX_DB, -span], dtype=np.float32)
-    high = np.array([p_tx + RSS_ABOVE_TX_DB, span], dtype=np.float32)
-    return low, high
-
-
 def observation_space(observation: str, spec: EpisodeSpec) -> spaces.Space[Any]:
     """``Discrete(10)`` (Table 1 state, 0-based) or ``Box`` [P̄ dBm, last reward dB] float32."""
     check_choice("observation", observation, OBSERVATIONS)
@@ -211,17 +200,6 @@ def observation_space(observation: str, spec: EpisodeSpec) -> spaces.Space[Any]:
         return spaces.Discrete(N_STATES)
     low, high = box_bounds(spec)
     return spaces.Box(low=low, high=high, dtype=np.float32)
-
-
-def box_observation(
-    mean_dbm: npt.ArrayLike,
-    reward_db: npt.ArrayLike,
-    low: npt.NDArray[np.float32],
-    high: npt.NDArray[np.float32],
-) -> npt.NDArray[np.float32]:
-    """[P̄, r] clipped into the box, float32; shape (..., 2) for inputs of shape (...)."""
-    obs = np.stack([np.asarray(mean_dbm, np.float64), np.asarray(reward_db, np.float64)], -1)
-    return np.clip(obs, low, high).astype(np.float32)
 
 
 def check_render_mode(render_mode: str | None, modes: list[str]) -> str | None:

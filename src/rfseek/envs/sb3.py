@@ -2,13 +2,14 @@
 
 The library face of ``rfseek train``: ``TrainConfig`` (algorithm, steps, sub-environments,
 observation: the one declaration of these parameters, which the command reads) and
-``train_policy(world, train, out)``, which trains PPO or DQN on the native vector env through
-``Sb3VecEnv`` and writes an SB3 model file with rfseek's entry (``rfseek.agents.sb3_policy``):
-the algorithm, observation, hyper-parameters, world and versions it was trained with. Fly it
-with ``rfseek.agents.sb3_policy.load_policy`` like any navigator; its statistics are the
-engine's (``rfseek.engine.summarize``: truncated episodes censored, never counted at T_max).
+``train_policy(spec, train, out, seed=..., world=...)``, which trains PPO or DQN on the native
+vector env through ``Sb3VecEnv`` and writes an SB3 model file with rfseek's entry
+(``rfseek.agents.sb3_policy``): the algorithm, observation, hyper-parameters, world and
+versions it was trained with. Fly it with ``rfseek.agents.sb3_policy.load_policy`` like any
+navigator; its statistics are the engine's (``rfseek.engine.summarize``: truncated episodes
+censored, never counted at T_max).
 
-Seeding: the world's ``seed`` seeds SB3 (``set_random_seed``: Python, numpy and torch) and the
+Seeding: ``seed`` seeds SB3 (``set_random_seed``: Python, numpy and torch) and the
 environments (sub-environment i has root seed ``seed + i``). Torch runs on the CPU with
 ``torch_threads`` threads (default 1) during training, so the same seed gives the same policy
 on the same machine and library versions.
@@ -21,15 +22,15 @@ import datetime
 import os
 import platform
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import Field, ValidationError
 
 from rfseek.agents.sb3_policy import check_sb3_installed, view_record, write_policy_meta
+from rfseek.engine.spec import EpisodeSpec
 from rfseek.errors import ConfigError
-from rfseek.experiments.config import RunConfig
 from rfseek.outputs import atomic_path
 from rfseek.params import Record, bounded, describe_error
 
@@ -73,7 +74,7 @@ HYPERPARAMETERS: dict[str, dict[str, Any]] = {
 
 
 class TrainConfig(Record):
-    """How a policy is trained (the world it flies is a ``RunConfig``)."""
+    """How a policy is trained (its world is an ``EpisodeSpec``, from a ``RunConfig``)."""
 
     algo: Literal["ppo", "dqn"] = Field("ppo", description="SB3 algorithm")
     timesteps: int = bounded(
@@ -108,11 +109,6 @@ class TrainResult(Record):
     success_rate: float | None  # over the last (up to 100) of them
 
 
-def _world_data(world: RunConfig) -> dict[str, Any]:
-    """The world part of a ``RunConfig`` (no navigator, no episode count) as JSON data."""
-    return world.model_dump(mode="json", exclude={"navigator", "episodes"})
-
-
 @contextlib.contextmanager
 def _torch_threads(n: int) -> Iterator[None]:
     import torch
@@ -126,28 +122,32 @@ def _torch_threads(n: int) -> Iterator[None]:
 
 
 def train_policy(
-    world: RunConfig,
+    spec: EpisodeSpec,
     train: TrainConfig,
     out: str | os.PathLike[str],
     *,
+    seed: int,
+    world: Mapping[str, Any],
     progress: Callable[[int, int, float | None], None] | None = None,
     torch_threads: int = 1,
 ) -> TrainResult:
-    """Train ``train.algo`` in ``world`` for ``train.timesteps`` epochs and write it to ``out``.
+    """Train ``train.algo`` in ``spec``'s world for ``train.timesteps`` epochs; write ``out``.
 
-    ``out`` must end in ``.zip`` and is written atomically (``rfseek.outputs``; the caller
-    checks overwriting). ``progress(steps_done, episodes_done, success_rate)`` is called after
-    every vector step (success rate over the last 100 finished episodes, None before one).
+    ``spec`` gives the world (its agent is unused); ``world`` is the same world as the data of
+    ``rfseek.experiments.config.RunConfig`` (``rfseek.cli.train.world_record``), stored in the
+    file so the world can be rebuilt from it. ``out`` must end in ``.zip`` and is written
+    atomically (``rfseek.outputs``; the caller checks overwriting). ``progress(steps_done,
+    episodes_done, success_rate)`` is called after every vector step (success rate over the
+    last 100 finished episodes, None before one).
     """
     check_sb3_installed("rfseek train")
     if Path(out).suffix != ".zip":
         raise ConfigError(f"--out {os.fspath(out)!r}: a policy file must end in .zip")
-    if world.seed > MAX_SB3_SEED:
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SB3_SEED:
         raise ConfigError(
-            f"--seed {world.seed}: training seeds SB3, which takes 0 … {MAX_SB3_SEED} "
+            f"--seed {seed}: training seeds SB3, which takes 0 … {MAX_SB3_SEED} "
             "(numpy's legacy generator); pick a smaller seed"
         )
-    spec = world.build_spec()
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecMonitor
@@ -181,7 +181,7 @@ def train_policy(
 
     with _torch_threads(torch_threads):
         cls = {"ppo": PPO, "dqn": DQN}[train.algo]
-        model = cls("MlpPolicy", env, seed=world.seed, device="cpu", verbose=0, **hyper)
+        model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **hyper)
         start = time.perf_counter()
         model.learn(total_timesteps=train.timesteps, callback=Progress())
         wall_s = time.perf_counter() - start
@@ -192,9 +192,9 @@ def train_policy(
         "observation": train.observation,
         "timesteps": int(model.num_timesteps),
         "n_envs": train.n_envs,
-        "seed": world.seed,
+        "seed": seed,
         "hyperparameters": hyper,
-        "world": _world_data(world),
+        "world": dict(world),
         "view": view_record(spec.navigator_view),
         "training": {
             "wall_s": round(wall_s, 3),
