@@ -41,6 +41,7 @@ from . import rss_trace as _rss_trace  # noqa: F401
 from . import run as _run  # noqa: F401
 from . import study as _study  # noqa: F401
 from . import sweep as _sweep  # noqa: F401
+from . import tune as _tune  # noqa: F401
 from ._app import app
 
 __all__ = ["app", "main"]
