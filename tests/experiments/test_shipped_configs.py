@@ -8,7 +8,11 @@ import pytest
 
 from rfseek.experiments.config import load_config
 
-CONFIGS = sorted((Path(__file__).parents[2] / "configs").glob("*.toml"))
+CONFIGS = sorted(
+    p
+    for p in (Path(__file__).parents[2] / "configs").glob("*.toml")
+    if not p.name.startswith("tune-")  # tune configs: tests/experiments/test_tune.py
+)
 
 
 def test_shipped_configs_exist() -> None:

@@ -24,6 +24,7 @@ from rfseek.experiments.tune import (
     cell_score,
     confirm_best,
     holm,
+    load_tune_config,
     loads_tune_config,
     run_tune,
 )
@@ -121,6 +122,19 @@ def test_tune_config_refuses_bad_tables(text: str, expected: str) -> None:
     with pytest.raises(ConfigError) as info:
         loads_tune_config(text, source="t")
     assert expected in str(info.value)
+
+
+TUNE_CONFIGS = sorted((Path(__file__).parents[2] / "configs").glob("tune-*.toml"))
+
+
+@pytest.mark.parametrize("path", TUNE_CONFIGS, ids=[p.name for p in TUNE_CONFIGS])
+def test_shipped_tune_config_loads_with_the_default_inside(path: Path) -> None:
+    cfg = load_tune_config(path)
+    assert cfg.settings.include_default and cfg.base.n_cells == 6
+
+
+def test_shipped_tune_configs_exist() -> None:
+    assert TUNE_CONFIGS, "configs/ holds the tune config quoted in the README"
 
 
 # ---------------------------------------------------------------- the objective
