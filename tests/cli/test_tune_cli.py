@@ -52,6 +52,19 @@ def test_tune_runs_prints_the_table_and_writes_best(tmp_path: Path) -> None:
     assert resumed.code == 0 and "0 trials run now" in resumed.out
 
 
+def test_tune_confirm_prints_the_per_cell_tests(tmp_path: Path) -> None:
+    config = tmp_path / "t.toml"
+    config.write_text(TOY)
+    out = tmp_path / "out"
+    args = ["tune", str(config), "--trials", "2", "--out", str(out), "--confirm", "6"]
+    outcome = run_main([*args, "--workers", "1"])
+    assert outcome.code == 0, outcome.text
+    text = " ".join(outcome.out.split())
+    assert "confirmation: 6 episodes a cell, seed 6 (median [s]" in text
+    assert "v [m/s]" in text and "tuned against default: " in text
+    assert (out / "confirm.csv").is_file() and (out / "confirm" / "summary.csv").is_file()
+
+
 @pytest.mark.parametrize(
     ("text", "expected"),
     [

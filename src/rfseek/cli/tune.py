@@ -162,11 +162,13 @@ def _key(value: float) -> float:
 
 def _print_confirmation(console: Console, result: Confirmation) -> None:
     table = Table(
-        title=f"confirmation: {result.episodes} episodes a cell, seed {result.seed} "
-        "(median [s], success; Mann–Whitney U, Holm)"
+        title=escape(
+            f"confirmation: {result.episodes} episodes a cell, seed {result.seed} "
+            "(median [s], success; Mann–Whitney U, Holm)"
+        )
     )
     for head in ("v [m/s]", "T_S [s]", "default", "tuned", "p", "p (Holm)", "intervals"):
-        table.add_column(head, justify="right")
+        table.add_column(escape(head), justify="right")
     verdict = {1: "tuned better", -1: "default better", 0: "cannot tell"}
     for c in result.cells:
         table.add_row(
