@@ -137,6 +137,15 @@ def test_shipped_tune_configs_exist() -> None:
     assert TUNE_CONFIGS, "configs/ holds the tune config quoted in the README"
 
 
+def test_tune_config_draws_integer_fields_as_integers() -> None:
+    text = toy().replace('navigator = "q-varying"', 'navigator = "texplore"')
+    text = text.split("[tune.parameters.alpha_best]")[0] + "[tune.parameters.n_trees]\n"
+    cfg = loads_tune_config(text + "low = 2\nhigh = 8\n")
+    assert cfg.kinds == {"n_trees": "int"}
+    with pytest.raises(ConfigError, match="is an integer: give integer low and high"):
+        loads_tune_config(text + "low = 2.5\nhigh = 8\n")
+
+
 # ---------------------------------------------------------------- the objective
 
 
@@ -204,6 +213,15 @@ def test_run_tune_prunes_a_hopeless_trial_after_its_first_cell(tmp_path: Path) -
     pruned = [r for r in outcome.trials if r.state == "pruned"]
     assert pruned, "the median pruner should stop at least one of 8 trials"
     assert all(r.cells < 4 for r in pruned)
+
+
+def test_run_tune_random_sampler_and_halving_pruner_are_seeded(tmp_path: Path) -> None:
+    cfg = loads_tune_config(toy('sampler = "random"\npruner = "halving"'))
+    first = run_tune(cfg, tmp_path / "a", trials=4, workers=1)
+    again = run_tune(cfg, tmp_path / "b", trials=4, workers=1)
+    assert _trials(tmp_path / "a") == _trials(tmp_path / "b")
+    assert len({r.params["epsilon"] for r in first.trials}) == 4
+    assert again.best is not None
 
 
 def test_run_tune_resume_refuses_another_config_and_extends_the_same(tmp_path: Path) -> None:
