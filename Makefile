@@ -19,7 +19,7 @@ $(VENV)/.run-installed: pyproject.toml | $(BIN)/python
 
 $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet '$(TORCH)'
-	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt,data]'
 	touch $@ $(VENV)/.run-installed
 
 ## run: the main job on the built-in defaults: reproduce the paper (quick preset, minutes)

@@ -72,18 +72,28 @@ def test_schema_defaults_build_the_paper_preset_spec() -> None:
 
 
 def test_schema_run_rows_are_unchanged_by_the_generated_options(tmp_path: Path) -> None:
-    # sha256 of the same commands' CSV on main at 4ee5072, before the options were generated.
+    # sha256 of the same commands' CSV on main at 4ee5072, before the options were generated
+    # (then spelled True/False with CRLF line ends), and of the cells' spelling since issue 14
+    # (true/false, LF): the rows are the same, only the spelling changed.
     cases = {
-        ("--episodes", "20", "--seed", "5"): "bc0919851fe79466911105fd1ac1acfb",
+        ("--episodes", "20", "--seed", "5"): (
+            "bc0919851fe79466911105fd1ac1acfb",
+            "e7e96bdc6ee135da874ae3c12f21aa82",
+        ),
         ("--episodes", "10", "--alpha", "0.3", "--window-s", "0.5"): (
-            "6a78a66422639dad74560f1736984431"
+            "6a78a66422639dad74560f1736984431",
+            "c5620bb6bdfa65384b12a07780bd8909",
         ),
     }
-    for k, (args, digest) in enumerate(cases.items()):
+    for k, (args, (digest, digest_now)) in enumerate(cases.items()):
         out = tmp_path / f"r{k}.csv"
         outcome = run_main(["run", "--map", "toy", *args, "--out", str(out)])
         assert outcome.code == 0, outcome.text
-        assert hashlib.sha256(out.read_bytes()).hexdigest()[:32] == digest
+        data = out.read_bytes()
+        assert hashlib.sha256(data).hexdigest()[:32] == digest_now
+        before = data.replace(b",true,", b",True,").replace(b",false,", b",False,")
+        before = before.replace(b"\n", b"\r\n")
+        assert hashlib.sha256(before).hexdigest()[:32] == digest
 
 
 def test_schema_alpha_means_the_fixed_rate_on_the_cli_and_in_a_config() -> None:

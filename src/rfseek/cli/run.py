@@ -1,9 +1,13 @@
-"""``rfseek run``: a batch of episodes of one navigator, rows to CSV, a summary on screen."""
+"""``rfseek run``: a batch of episodes of one navigator, rows to CSV, a summary on screen.
+
+The CSV is written as a sweep's cell file (``experiments/store.py``: booleans ``true`` /
+``false``, floats that read back exactly); its parameters go to ``<out>.json`` beside it
+(the ``RunConfig``), so ``rfseek.load(out)`` gives the cell's parameters as columns.
+"""
 
 from __future__ import annotations
 
-import csv
-import io
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -15,6 +19,8 @@ from rich.table import Table
 from rfseek.engine import BatchResult, Summary, run_batch, summarize
 from rfseek.errors import ConfigError
 from rfseek.experiments.config import RunConfig
+from rfseek.experiments.load import RUN_SIDECAR_KIND, run_sidecar
+from rfseek.experiments.store import _csv_text as csv_text
 from rfseek.outputs import atomic_write_text, check_outputs
 
 from . import _options as o
@@ -23,12 +29,16 @@ from ._outputs import ForceOpt
 
 
 def write_rows(result: BatchResult, path: Path) -> None:
-    """Write per-episode rows as CSV, atomically (``rfseek.outputs``)."""
-    buf = io.StringIO(newline="")
-    writer = csv.DictWriter(buf, fieldnames=list(result.columns))
-    writer.writeheader()
-    writer.writerows(result.rows())
-    atomic_write_text(path, buf.getvalue())
+    """Write per-episode rows as CSV, atomically, spelled as a cell file (``csv_text``)."""
+    atomic_write_text(path, csv_text(result.columns, result.rows()))
+
+
+def write_parameters(cfg: RunConfig, path: Path) -> None:
+    """Write the run's parameters (its ``RunConfig``) as JSON, atomically."""
+    from rfseek import __version__
+
+    data = {"kind": RUN_SIDECAR_KIND, "rfseek": __version__, "config": cfg.model_dump(mode="json")}
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def summary_table(summary: Summary, title: str) -> Table:
@@ -73,7 +83,7 @@ def run_command(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}; or leave it out (all cores)")
     spec = cfg.build_spec()
-    check_outputs([("--out", out)], force=force)
+    check_outputs([("--out", out), ("--out", run_sidecar(out))], force=force)
     episodes, seed, agent = cfg.episodes, cfg.seed, cfg.navigator.name
     speed_mps, window_s = cfg.speed_mps, cfg.window_s
     console = Console()
@@ -90,9 +100,10 @@ def run_command(
             spec, episodes, seed, workers=workers, progress=lambda k: bar.advance(task, k)
         )
     write_rows(result, out)
+    write_parameters(cfg, run_sidecar(out))
     title = (
         f"{agent} · {spec.plan.name} · v = {speed_mps:g} m/s · T_S = {window_s:g} s · "
         f"{episodes} episodes"
     )
     console.print(summary_table(summarize(result), title))
-    console.print(f"rows written to {out}")
+    console.print(f"rows written to {out}, parameters to {run_sidecar(out)}")
