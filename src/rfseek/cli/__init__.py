@@ -1,9 +1,12 @@
 """The ``rfseek`` command line: thin faces over the library, no physics here.
 
 Exit codes (``main``): 0 done; 2 bad input (a typed ``RfseekError``, or a usage error of
-click); 1 a runtime failure (an unexpected exception, out of memory), printed as one line
-naming its type; 130 Ctrl-C; 143 SIGTERM. ``RFSEEK_DEBUG=1`` or ``rfseek --debug`` prints the
-traceback as well.
+click: an unknown option, a value that is not one of an option's choices, printed as one
+``error:`` line naming the command's ``--help``); 1 a runtime failure (an unexpected
+exception, out of memory), printed as one line naming its type; 130 Ctrl-C; 143 SIGTERM.
+``RFSEEK_DEBUG=1`` or ``rfseek --debug`` prints the traceback as well. ``rfseek --version``
+prints the version (package metadata); ``--install-completion`` / ``--show-completion``
+are Typer's shell completion, answered by ``main`` (``_RFSEEK_COMPLETE``).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from rfseek.errors import (
 from . import _app
 from . import bench as _bench  # noqa: F401  (each module registers its commands)
 from . import compare as _compare  # noqa: F401
+from . import export as _export  # noqa: F401
 from . import fly as _fly  # noqa: F401
 from . import maps as _maps  # noqa: F401
 from . import radiomap as _radiomap  # noqa: F401
@@ -91,6 +95,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         # Click's own main loop turns KeyboardInterrupt into exit 130 and hides which signal
         # it was; run the command here so Ctrl-C and SIGTERM (``Terminated``) stay apart.
         command = typer.main.get_command(app)
+        # Typer's shell completion (_RFSEEK_COMPLETE=complete_bash …, what the script from
+        # --show-completion runs): answers and exits; nothing otherwise.
+        command._main_shell_completion({}, "rfseek")
         with command.make_context("rfseek", args) as ctx:
             command.invoke(ctx)
     except typer.Exit as exc:  # a command's own exit status (``--help`` included)
@@ -99,7 +106,15 @@ def main(argv: Sequence[str] | None = None) -> None:
             code = EXIT_TERMINATED if signal.SIGTERM in _SIGNALS_SEEN else EXIT_INTERRUPTED
     except (KeyboardInterrupt, typer.Abort) as exc:
         code = _interrupted(exc)
-    except click_exceptions.ClickException as exc:  # usage errors: click's message, exit 2
+    except click_exceptions.UsageError as exc:  # usage errors: click's message, one line, exit 2
+        if debug:
+            traceback.print_exc()
+        if isinstance(exc, click_exceptions.NoArgsIsHelpError):
+            exc.show()  # a group called without a command: its help
+        else:
+            _error(_usage_line(exc))
+        code = exc.exit_code
+    except click_exceptions.ClickException as exc:
         if debug:
             traceback.print_exc()
         exc.show()
@@ -128,6 +143,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         for number, old in previous:
             signal.signal(number, old)
     sys.exit(code)
+
+
+def _usage_line(exc: click_exceptions.UsageError) -> str:
+    """Click's usage error as one line, naming the command's help."""
+    message = _one_line(exc.format_message()).replace("Value error, ", "")
+    where = exc.ctx.command_path if exc.ctx is not None else "rfseek"
+    return f"{message} (see {where} --help)"
 
 
 def _interrupted(exc: BaseException) -> int:

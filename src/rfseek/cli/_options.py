@@ -5,6 +5,14 @@ tables plus speed, window, seed and episodes): its flag, type, default and help 
 bound and unit) are read from that field here, and the values a user typed are validated by the
 same model, so the command line, the TOML configs and the Python API share one declaration.
 A command asks for the options with ``@episode_options(...)`` and receives a ``RunConfig``.
+
+A field that takes a name from a fixed set (a ``Literal`` in the schema: ``--pathloss``,
+``--generator``, ``--domain``, ``--los-rule``, ``--success``, …) is a typed choice: its values
+are listed in ``--help``, offered by shell completion, and a wrong one is refused by the
+parser in one line naming them. The other options that name something from a fixed set are
+declared here too (``PresetOpt``, ``ReproducePresetOpt``, ``BackendOpt``, ``TableFormatOpt``
+…, and the schema fields' choice options that commands declare by hand: ``choice_option``),
+so each is written once.
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ import types
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, get_args, get_origin
 
 import typer
 from pydantic import BaseModel
@@ -25,7 +33,8 @@ from pydantic.fields import FieldInfo
 from rfseek.agents import agent_names
 from rfseek.errors import ConfigError
 from rfseek.experiments.config import RunConfig, validate_run
-from rfseek.world import FloorPlan, load_map
+from rfseek.experiments.presets import preset_names
+from rfseek.world import FloorPlan, builtin_names, load_map
 
 __all__ = [
     "EPISODE_OPTIONS",
@@ -34,6 +43,7 @@ __all__ = [
     "SchemaOption",
     "SourceOpt",
     "StartOpt",
+    "choice_option",
     "default_for",
     "episode_options",
     "flag_names",
@@ -98,6 +108,7 @@ class SchemaOption:
     help: str
     xy: bool = False  # a [x, y] pair typed as 'x,y'
     aliases: tuple[str, ...] = ()  # older spellings of the flag
+    choices: tuple[str, ...] = ()  # a name from a fixed set (the schema's Literal)
 
 
 def _plain(annotation: Any) -> tuple[Any, bool, list[str]]:
@@ -115,6 +126,21 @@ def _plain(annotation: Any) -> tuple[Any, bool, list[str]]:
             return str, optional, [str(a) for a in get_args(annotation)]
         else:
             return annotation, optional, []
+
+
+def _literal(choices: Sequence[str], optional: bool = False) -> Any:
+    """``Literal[*choices]`` (``| None`` if optional): typer parses it as a typed choice."""
+    literal = Literal[tuple(choices)]  # type: ignore[valid-type]
+    return (literal | None) if optional else literal
+
+
+def _complete_from(names: Callable[[], Sequence[str]]) -> Callable[[str], list[str]]:
+    """Shell completion of a name that may also be something else (a map file, a plugin)."""
+
+    def complete(incomplete: str) -> list[str]:
+        return [n for n in names() if n.startswith(incomplete)]
+
+    return complete
 
 
 def _rule(info: FieldInfo) -> str:
@@ -142,14 +168,19 @@ def _collect(model: type[BaseModel], prefix: str = "") -> list[SchemaOption]:
         default = model.model_fields[name].get_default(call_default_factory=True)
         if xy:
             python_type: Any = str | None
+        elif choices:
+            python_type = _literal(choices, optional)
         else:
             python_type = (base | None) if optional else base
         text = _HELP.get(path) or _rule(info)
-        if choices:
-            text = f"{text}: {', '.join(choices)}." if text else f"{', '.join(choices)}."
+        if choices:  # the choices themselves are listed by the parser (--help, completion)
+            text = f"{text}." if text else ""
         options.append(
-            SchemaOption(path, flag, param, python_type, default, text, xy, _ALIASES.get(path, ()))
-        )
+            SchemaOption(
+                path, flag, param, python_type, default, text, xy, _ALIASES.get(path, ()),
+                tuple(choices),
+            )
+        )  # fmt: skip
     return options
 
 
@@ -168,6 +199,74 @@ def _with_defaults(options: list[SchemaOption]) -> tuple[SchemaOption, ...]:
 
 EPISODE_OPTIONS: tuple[SchemaOption, ...] = _with_defaults(_collect(RunConfig))
 _BY_PATH = {opt.path: opt for opt in EPISODE_OPTIONS}
+# Names from a set that stays open (a map file, a navigator given as module:factory): offered
+# by shell completion, not enforced by the parser.
+_COMPLETIONS = {
+    "map.name": _complete_from(builtin_names),
+    "navigator.name": _complete_from(agent_names),
+}
+
+
+def choice_option(
+    path: str,
+    *,
+    flag: str | None = None,
+    choices: Sequence[str] | None = None,
+    help: str | None = None,
+) -> Any:
+    """A typed-choice option of schema field ``path`` for a command that declares it by hand.
+
+    ``Annotated[Literal[...], typer.Option(...)]`` with the field's choices (or the subset
+    ``choices``), flag and help text.
+    """
+    opt = _BY_PATH[path]
+    names = tuple(choices) if choices is not None else opt.choices
+    if not names or not set(names) <= set(opt.choices):
+        raise TypeError(f"{path}: {names} are not choices of the field ({opt.choices})")
+    return Annotated[_literal(names), typer.Option(flag or opt.flag, help=help or opt.help)]
+
+
+_PRESET_HELP = (
+    "Take the map, channel and episode rules of a preset; options given beside it override it."
+)
+_FORMATS = ("parquet", "csv")
+_TABLES = ("episodes", "summary")
+_BACKENDS = ("local", "dask")
+TRACE_GENERATORS = ("sos", "iid")  # rss-trace draws fading: not "none"
+
+if TYPE_CHECKING:  # what the command receives (str); typer sees the choices below
+    PresetOpt = Annotated[str | None, typer.Option("--preset")]
+    ReproducePresetOpt = Annotated[str, typer.Option("--preset")]
+    BackendOpt = Annotated[str, typer.Option("--backend")]
+    TableFormatOpt = Annotated[str | None, typer.Option("--format")]
+    TableOpt = Annotated[str, typer.Option("--table")]
+    SuccessOpt = Annotated[str, typer.Option("--success")]
+    PathlossOpt = Annotated[str, typer.Option("--pathloss")]
+    DomainOpt = Annotated[str, typer.Option("--domain")]
+    TraceGeneratorOpt = Annotated[str, typer.Option("--generator")]
+else:
+    PresetOpt = Annotated[
+        _literal(preset_names(), optional=True), typer.Option("--preset", help=_PRESET_HELP)
+    ]
+    ReproducePresetOpt = Annotated[
+        _literal(preset_names()), typer.Option("--preset", help="The sweep to run.")
+    ]
+    BackendOpt = Annotated[
+        _literal(_BACKENDS),
+        typer.Option("--backend", help="Where cells run: local cores, or a dask cluster."),
+    ]
+    TableFormatOpt = Annotated[
+        _literal(_FORMATS, optional=True),
+        typer.Option("--format", help="File format (default: from --out's suffix)."),
+    ]
+    TableOpt = Annotated[
+        _literal(_TABLES),
+        typer.Option("--table", help="One row per episode, or one per cell (its summary)."),
+    ]
+    SuccessOpt = choice_option("episode.success")
+    PathlossOpt = choice_option("channel.pathloss")
+    DomainOpt = choice_option("channel.domain")
+    TraceGeneratorOpt = choice_option("channel.generator", choices=TRACE_GENERATORS)
 
 
 def help_for(path: str) -> str:
@@ -269,7 +368,8 @@ def episode_options(
                 raise TypeError(f"{fn.__name__}: option {opt.flag} declared twice")
             # A yes/no field gets its "--no-" twin (e.g. --los-fading / --no-los-fading).
             decl = f"{opt.flag}/--no-{opt.flag[2:]}" if opt.python_type is bool else opt.flag
-            option = typer.Option(decl, *opt.aliases, help=opt.help)
+            completion = _COMPLETIONS.get(path)
+            option = typer.Option(decl, *opt.aliases, help=opt.help, autocompletion=completion)
             annotation = Annotated[opt.python_type, option]  # type: ignore[name-defined]
             generated.append(
                 inspect.Parameter(
@@ -286,12 +386,7 @@ def episode_options(
         if with_preset:
             generated += [
                 inspect.Parameter(
-                    "preset", inspect.Parameter.KEYWORD_ONLY, default=None,
-                    annotation=Annotated[str | None, typer.Option(
-                        "--preset", help="Take the map, channel and episode rules of a preset "
-                        "(paper, quick, realistic, calibration); options given beside it "
-                        "override it.",
-                    )],
+                    "preset", inspect.Parameter.KEYWORD_ONLY, default=None, annotation=PresetOpt
                 ),
                 inspect.Parameter(
                     "rfseek_ctx", inspect.Parameter.KEYWORD_ONLY, annotation=typer.Context

@@ -25,7 +25,10 @@ def bench_command(
         int, typer.Option("--episodes", help="Episodes per measurement (per worker).")
     ] = 24,
 ) -> None:
-    """Measure RSS samples, epochs and episodes per second (paper preset by default)."""
+    """Measure RSS samples, epochs and episodes per second (paper preset by default).
+
+    Example: rfseek bench --episodes 24
+    """
     if not 1 <= episodes <= 100_000:
         raise ConfigError(f"--episodes must be 1 … 100000 per worker, got {episodes}")
     spec = cfg.build_spec()

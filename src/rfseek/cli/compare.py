@@ -113,9 +113,7 @@ def compare_command(
     seed: Annotated[
         int, typer.Option("--seed", help=o.help_for("seed") + " (shared by all cells)")
     ] = 0,
-    success: Annotated[str, typer.Option("--success", help=o.help_for("episode.success"))] = (
-        "state"
-    ),
+    success: o.SuccessOpt = "state",
     t_max_s: Annotated[
         float, typer.Option("--t-max-s", help=o.help_for("episode.t_max_s"))
     ] = 3600.0,
@@ -125,16 +123,12 @@ def compare_command(
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue a comparison: skip the stored cells.")
     ] = False,
-    preset: Annotated[
-        str | None,
-        typer.Option(
-            "--preset",
-            help="Take the map, channel and episode rules of a preset (paper, quick, "
-            "realistic, calibration); options given beside it override it.",
-        ),
-    ] = None,
+    preset: o.PresetOpt = None,
 ) -> None:
-    """Compare navigators: time over the oracle's, success and metres flown; table and figure."""
+    """Compare navigators: time over the oracle's, success and metres flown; table and figure.
+
+    Example: rfseek compare --out runs/cmp --maps toy --agents bayes,gradient
+    """
     from rfseek.experiments.compare import check_compare_folder, kept_cells, run_compare
     from rfseek.experiments.sweep import Terminated
 

@@ -67,7 +67,10 @@ def fly_command(
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write a PDF next to the PNG.")] = False,
     force: ForceOpt = False,
 ) -> None:
-    """Fly one episode and draw it: path on the map, RSS trace, final Q-table."""
+    """Fly one episode and draw it: path on the map, RSS trace, final Q-table.
+
+    Example: rfseek fly --map toy --agent q-varying --seed 0 --out flight.png
+    """
     if animate is not None and animate.suffix.lower() not in (".gif", ".mp4"):
         raise ConfigError(f"--animate must end in .gif or .mp4, got {animate.name!r}")
     spec: EpisodeSpec = cfg.build_spec()

@@ -29,7 +29,8 @@ from ._outputs import ForceOpt
 CHANNEL_OPTIONS = tuple(opt.path for opt in EPISODE_OPTIONS if opt.path.startswith("channel."))
 
 map_app = typer.Typer(
-    help="Floor plans: list the built-ins, draw one, export one as a text grid.",
+    help="Floor plans: list the built-ins, draw one, export one as a text grid.\n\n"
+    "Example: rfseek map show toy --out toy.png",
     no_args_is_help=True,
 )
 app.add_typer(map_app, name="map")
@@ -69,7 +70,10 @@ def plan_row(plan: FloorPlan, goal_radius_m: float) -> list[str]:
 
 @map_app.command("list")
 def list_command(goal_radius_m: GoalOpt = 5.0) -> None:
-    """List the built-in maps: size, cells, start, source and the oracle's path length."""
+    """List the built-in maps: size, cells, start, source and the oracle's path length.
+
+    Example: rfseek map list
+    """
     table = Table(
         title="Built-in maps (lengths in metres)",
         caption=f"oracle: length of the shortest flight to within {goal_radius_m:g} m of the "
@@ -115,7 +119,10 @@ def show_command(
     force: ForceOpt = False,
 ) -> None:
     """Draw a map: walls, aisles, start, source, the oracle's path and a metre scale; or,
-    with --radio, the mean received power over the floor with the walls drawn."""
+    with --radio, the mean received power over the floor with the walls drawn.
+
+    Example: rfseek map show office-120x75 --out map.png
+    """
     plan = load_plan(name_or_file, cell_m, start, source)
     if not radio and (csv is not None or shadowing_seed is not None):
         raise ConfigError("--csv and --shadowing-seed go with --radio; add --radio")
@@ -183,7 +190,10 @@ def export_command(
     source: SourceOpt = None,
     force: ForceOpt = False,
 ) -> None:
-    """Write a map as a text grid ('#' wall, '.' free, 'S' start, 'T' source, north first)."""
+    """Write a map as a text grid ('#' wall, '.' free, 'S' start, 'T' source, north first).
+
+    Example: rfseek map export toy --out toy.txt
+    """
     if out.suffix.lower() != ".txt":
         raise ConfigError(f"--out {out}: text grids are loaded by their .txt suffix; use one")
     check_outputs([("--out", out)], force=force)

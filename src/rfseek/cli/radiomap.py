@@ -16,7 +16,8 @@ from ._app import app
 from ._options import SourceOpt, StartOpt, load_plan
 
 radiomap_app = typer.Typer(
-    help="Radio maps (mean path gain over a floor): ray-trace one with Sionna RT, draw one.",
+    help="Radio maps (mean path gain over a floor): ray-trace one with Sionna RT, draw one."
+    "\n\nExample: rfseek radiomap build office-120x75 --out map.npz --cell-m 1",
     no_args_is_help=True,
 )
 app.add_typer(radiomap_app, name="radiomap")
@@ -68,7 +69,10 @@ def build_command(
     start: StartOpt = None,
     source: SourceOpt = None,
 ) -> None:
-    """Ray-trace the mean path gain over a floor plan (Sionna RT, extra rfseek[rt])."""
+    """Ray-trace the mean path gain over a floor plan (Sionna RT, extra rfseek[rt]).
+
+    Example: rfseek radiomap build toy --out toy.npz --cell-m 1
+    """
     if out.suffix.lower() != ".npz":
         raise ConfigError(f"--out {out}: radio maps are written as .npz; use that suffix")
     plan = load_plan(plan_name, plan_cell_m, start, source)
@@ -114,7 +118,10 @@ def show_command(
     ] = None,
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write a PDF next to the PNG.")] = False,
 ) -> None:
-    """Draw a radio map as a heat map of mean path gain [dB] (walls drawn with --map)."""
+    """Draw a radio map as a heat map of mean path gain [dB] (walls drawn with --map).
+
+    Example: rfseek radiomap show toy.npz --map toy --out radiomap.png
+    """
     plan = None if plan_name is None else load_plan(plan_name, plan_cell_m, None, None)
     options: dict[str, object] = {}
     if map_file.suffix.lower() == ".csv":

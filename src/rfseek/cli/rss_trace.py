@@ -43,7 +43,7 @@ CSV_COLUMNS = (
     "rss_dbm",
 )
 DEFAULT_SPEEDS_MPS = (1.0, 2.0, 4.0)
-TRACE_GENERATORS = ("sos", "iid")
+TRACE_GENERATORS = o.TRACE_GENERATORS
 
 
 def parse_speeds(speeds_mps: str | None, speed_mps: list[float] | None) -> list[float]:
@@ -86,21 +86,15 @@ def rss_trace(
         float,
         typer.Option("--start-distance-m", help="Start distance from the source [m]."),
     ] = 100.0,
-    generator: Annotated[
-        str, typer.Option("--generator", help="Fading generator: sos or iid.")
-    ] = "sos",
-    domain: Annotated[str, typer.Option("--domain", help=o.help_for("channel.domain"))] = (
-        "spatial"
-    ),
+    generator: o.TraceGeneratorOpt = "sos",
+    domain: o.DomainOpt = "spatial",
     n_sinusoids: Annotated[
         int, typer.Option("--n-sinusoids", help=o.help_for("channel.n_sinusoids"))
     ] = 32,
     k_factor: Annotated[
         float, typer.Option("--k-factor", help=o.help_for("channel.k_factor"))
     ] = 0.0,
-    pathloss: Annotated[
-        str, typer.Option("--pathloss", help=o.help_for("channel.pathloss"))
-    ] = "3gpp-36.814",
+    pathloss: o.PathlossOpt = "3gpp-36.814",
     p_tx_dbm: Annotated[
         float, typer.Option("--p-tx-dbm", help=o.help_for("channel.p_tx_dbm"))
     ] = 0.0,
@@ -117,7 +111,10 @@ def rss_trace(
     ] = None,
     force: ForceOpt = False,
 ) -> None:
-    """Draw RSS against time for UAVs flying straight toward the source at several speeds."""
+    """Draw RSS against time for UAVs flying straight toward the source at several speeds.
+
+    Example: rfseek rss-trace --speeds-mps 1,2,4 --out rss.png --csv rss.csv
+    """
     from rfseek.radio import Channel, Fading, PathLoss
 
     speeds = parse_speeds(speeds_mps, speed_mps)

@@ -79,7 +79,10 @@ def run_command(
     ] = None,
     force: ForceOpt = False,
 ) -> None:
-    """Run a batch of episodes and write one CSV row per episode."""
+    """Run a batch of episodes and write one CSV row per episode.
+
+    Example: rfseek run --map toy --agent q-varying --episodes 100 --out results.csv
+    """
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}; or leave it out (all cores)")
     spec = cfg.build_spec()

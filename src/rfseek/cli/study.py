@@ -23,7 +23,10 @@ from .sweep import _resume_hint
 
 __all__: list[str] = []
 
-study_app = typer.Typer(help="Studies: grids of stored comparisons (robustness).")
+study_app = typer.Typer(
+    help="Studies: grids of stored comparisons (robustness).\n\n"
+    "Example: rfseek study robustness --out out/robustness --episodes 10"
+)
 app.add_typer(study_app, name="study")
 
 _SOURCES_HELP = "; ".join(f"{s.name} ({s.x_m:g}, {s.y_m:g}) m" for s in SOURCES.values())
@@ -81,7 +84,10 @@ def robustness_command(
         ),
     ] = False,
 ) -> None:
-    """Robustness study: median time / oracle and success vs σ, wall loss and source place."""
+    """Robustness study: median time / oracle and success vs σ, wall loss and source place.
+
+    Example: rfseek study robustness --out out/robustness --workers 1
+    """
     from rfseek.errors import ConfigError
     from rfseek.experiments.robustness import (
         FAMILIES,

@@ -24,11 +24,14 @@ from rich.progress import (
 from rfseek.errors import ConfigError, WriteError
 
 from ._app import app
+from ._options import BackendOpt, ReproducePresetOpt
 
 if TYPE_CHECKING:
     from rfseek.experiments import SweepConfig
 
-config_app = typer.Typer(help="Sweep configs: show the built-in presets as TOML.")
+config_app = typer.Typer(
+    help="Sweep configs: show the built-in presets as TOML.\n\nExample: rfseek config show quick"
+)
 app.add_typer(config_app, name="config")
 
 OutDirOpt = Annotated[Path, typer.Option("--out", help="Sweep folder (created if needed).")]
@@ -98,13 +101,16 @@ def sweep_command(
         bool, typer.Option("--resume", help="Continue a sweep: skip the stored cells.")
     ] = False,
     workers: WorkersOpt = None,
-    backend: Annotated[str, typer.Option("--backend", help="local or dask.")] = "local",
+    backend: BackendOpt = "local",
     address: Annotated[
         str | None,
         typer.Option("--address", help="Dask scheduler tcp://HOST:PORT (default: local)."),
     ] = None,
 ) -> None:
-    """Run every navigator × speed × window cell of a sweep into a result folder."""
+    """Run every navigator × speed × window cell of a sweep into a result folder.
+
+    Example: rfseek sweep quick --out runs/quick
+    """
     from rfseek.experiments import run_sweep
     from rfseek.experiments.report_html import redraw_folder
 
@@ -187,7 +193,10 @@ def show_command(
         str, typer.Argument(help="Preset name (paper, quick, calibration) or a .toml file.")
     ],
 ) -> None:
-    """Print a preset (or a checked config file) as TOML, every default written out."""
+    """Print a preset (or a checked config file) as TOML, every default written out.
+
+    Example: rfseek config show paper
+    """
     from rfseek.experiments import dumps_config
 
     typer.echo(dumps_config(_load(name)), nl=False)
@@ -199,15 +208,16 @@ def reproduce_command(
     episodes: Annotated[
         int | None, typer.Option("--episodes", help="Episodes per cell (default: the preset's).")
     ] = None,
-    preset_name: Annotated[
-        str, typer.Option("--preset", help="paper, quick or calibration.")
-    ] = "paper",
+    preset_name: ReproducePresetOpt = "paper",
     workers: WorkersOpt = None,
     t_max_s: Annotated[
         float | None, typer.Option("--t-max-s", hidden=True, help="Override T_max [s] (tests).")
     ] = None,
 ) -> None:
-    """Run the paper's sweep (resumable); write Fig. 2, Fig. 4a–c, report.md and report.html."""
+    """Run the paper's sweep (resumable); write Fig. 2, Fig. 4a–c, report.md and report.html.
+
+    Example: rfseek reproduce --preset quick --out out/reproduce-quick
+    """
     from rfseek.experiments.report_html import write_report_html
     from rfseek.experiments.reproduce import reproduce, reproduce_config
 
@@ -244,6 +254,8 @@ def plot_command(
     Writes figures/ and report.html; for a reproduce folder Fig. 2, 4a–c and report.md too.
 
     A sweep still running or interrupted is drawn from its finished cells.
+
+    Example: rfseek plot out/reproduce-quick
     """
     from rfseek.experiments.report_html import redraw_folder
 
