@@ -112,8 +112,6 @@ def test_rss_trace_cli_accepts_generator_domain_and_sinusoids(
         (("--speeds-mps", "1,fast"), "--speeds-mps"),
         (("--speed-mps", "nan"), "speed"),
         (("--speeds-mps", "1", "--speed-mps", "2"), "not both"),
-        (("--generator", "jakes"), "--generator"),
-        (("--domain", "frequency"), "fading domain"),
         (("--n-sinusoids", "4"), "n_sinusoids"),
         (("--start-distance-m", "0"), "--start-distance-m"),
         (("--seed", "-1"), "--seed"),
@@ -126,6 +124,24 @@ def test_rss_trace_cli_rejects_bad_options_with_a_clear_error(
     result = invoke(*args, "--out", str(out))
     assert isinstance(result.exception, ConfigError)
     assert message in str(result.exception)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "choices"),
+    [
+        (("--generator", "jakes"), ("sos", "iid")),
+        (("--domain", "frequency"), ("spatial", "temporal")),
+    ],
+)
+def test_rss_trace_cli_refuses_a_name_outside_the_choices_naming_them(
+    tmp_path: Path, args: tuple[str, ...], choices: tuple[str, ...]
+) -> None:
+    # Typed choices since issue 14: the parser refuses (exit 2), listing every choice.
+    out = tmp_path / "never.png"
+    result = invoke(*args, "--out", str(out))
+    assert result.exit_code == 2
+    assert args[0] in result.output and all(f"'{c}'" in result.output for c in choices)
     assert not out.exists()
 
 

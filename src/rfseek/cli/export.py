@@ -83,7 +83,7 @@ def export_command(
 ) -> None:
     """Write a stored result as one table: every episode (or every cell's summary).
 
-    Example: rfseek export out/reproduce-quick --format parquet --out quick.parquet
+    Example: rfseek export out/reproduce-quick --out quick.parquet
     """
     from rfseek.experiments.load import load, load_summary, require_pandas, require_pyarrow
 

@@ -81,7 +81,7 @@ def run_command(
 ) -> None:
     """Run a batch of episodes and write one CSV row per episode.
 
-    Example: rfseek run --map toy --agent q-varying --episodes 100 --out results.csv
+    Example: rfseek run --map toy --agent bayes --episodes 100 --out runs.csv
     """
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}; or leave it out (all cores)")
