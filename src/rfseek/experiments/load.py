@@ -384,13 +384,6 @@ def _tables(path: str | os.PathLike[str]) -> list[_Table]:
 # ------------------------------------------------------------------ the frames
 
 
-def _ordered(frames: list[pd.DataFrame], tail: tuple[str, ...]) -> list[str]:
-    """Every column of ``frames`` in first-seen order, ``tail`` (those present) last."""
-    seen = dict.fromkeys(c for f in frames for c in f.columns if c not in tail)
-    present = {c for f in frames for c in f.columns}
-    return [*seen, *(c for c in tail if c in present)]
-
-
 def _bool_keys(tables: list[_Table]) -> set[str]:
     """Key columns that hold a bool in every table that has them."""
     kinds: dict[str, set[bool]] = {}
@@ -409,23 +402,23 @@ def load(path: str | os.PathLike[str]) -> pd.DataFrame:
     """
     pd = require_pandas()
     tables = _tables(path)
-    tail = (*EPISODE_DTYPES, "censored")
-    frames = []
-    for t in tables:
-        frame = pd.DataFrame(t.rows, columns=list(t.columns)).astype(
-            {c: EPISODE_DTYPES[c] for c in t.columns}
-        )
-        frame["censored"] = ~frame["success"]
-        head = pd.DataFrame({k: [v] * len(frame) for k, v in t.keys.items()}, index=frame.index)
-        frames.append(pd.concat([head, frame], axis=1))
-    if not frames:
-        columns = [*EPISODE_DTYPES][:-1]
-        empty = pd.DataFrame({c: pd.Series(dtype=EPISODE_DTYPES[c]) for c in columns})
-        empty["censored"] = pd.Series(dtype="bool")
-        return empty
-    out = pd.concat(frames, ignore_index=True)
-    out = out[_ordered(frames, tail)]
-    return out.astype({c: "bool" for c in _bool_keys(tables)})
+    keys = list(dict.fromkeys(k for t in tables for k in t.keys))
+    record = [c for c in EPISODE_DTYPES if any(c in t.columns for t in tables)]
+    if not tables:
+        record = list(result_columns(False))
+    data: dict[str, list[Any]] = {c: [] for c in (*keys, *record)}
+    for t in tables:  # one column list each, filled table by table: one frame at the end
+        n = len(t.rows)
+        for k in keys:
+            data[k].extend([t.keys.get(k)] * n)
+        for c in record:
+            data[c].extend([r[c] for r in t.rows] if c in t.columns else [math.nan] * n)
+    frame = pd.DataFrame(data)
+    frame = frame.astype(
+        {c: EPISODE_DTYPES[c] for c in record} | dict.fromkeys(_bool_keys(tables), "bool")
+    )
+    frame["censored"] = ~frame["success"]
+    return frame
 
 
 def load_summary(path: str | os.PathLike[str]) -> pd.DataFrame:
