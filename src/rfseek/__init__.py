@@ -7,7 +7,6 @@ The physics lives in pure, compiled functions (``rfseek.radio``, ``rfseek.world`
 from __future__ import annotations
 
 import os
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING
 
 from rfseek import _numba_cache
@@ -17,10 +16,7 @@ if TYPE_CHECKING:
 
 _numba_cache.configure()  # before any kernel is compiled or loaded
 
-try:
-    __version__ = version("rfseek")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
+from rfseek._version import __version__  # noqa: E402
 
 # Registers the Gymnasium environment RfSeek-v0 (cheap: gymnasium's registry, no env built).
 from rfseek.envs import registration as _registration  # noqa: E402, F401

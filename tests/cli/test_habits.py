@@ -79,7 +79,10 @@ def test_habits_version_comes_from_the_package_metadata() -> None:
     assert "--version" in run_main(["--help"]).out
 
 
-def test_habits_show_completion_prints_a_bash_script() -> None:
+def test_habits_show_completion_prints_a_bash_script(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Typer's own switch: the shell is the one named, not the one detected (under make or CI
+    # the parent is sh, which Typer does not complete).
+    monkeypatch.setenv("_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION", "1")
     outcome = run_main(["--show-completion", "bash"])
     assert outcome.code == 0, outcome.text
     assert "_RFSEEK_COMPLETE=complete_bash" in outcome.out

@@ -25,7 +25,7 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
-        from rfseek import __version__
+        from rfseek._version import __version__
 
         typer.echo(f"rfseek {__version__}")
         raise typer.Exit(0)

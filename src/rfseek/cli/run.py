@@ -35,7 +35,7 @@ def write_rows(result: BatchResult, path: Path) -> None:
 
 def write_parameters(cfg: RunConfig, path: Path) -> None:
     """Write the run's parameters (its ``RunConfig``) as JSON, atomically."""
-    from rfseek import __version__
+    from rfseek._version import __version__
 
     data = {"kind": RUN_SIDECAR_KIND, "rfseek": __version__, "config": cfg.model_dump(mode="json")}
     atomic_write_text(path, json.dumps(data, indent=2) + "\n")

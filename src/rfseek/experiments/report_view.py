@@ -361,7 +361,7 @@ def build_view(
     folder: Path, config: SweepConfig, rows: Sequence[CellSummary], *, reproduction: bool
 ) -> ReportView:
     """The view of a sweep folder: a reproduction's (claims, Fig. 2, Fig. 4) or a plain sweep's."""
-    from rfseek import __version__
+    from rfseek._version import __version__
 
     fig2: FigureView | None = None
     claims: tuple[ClaimView, ...] = ()

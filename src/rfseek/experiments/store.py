@@ -413,7 +413,7 @@ def _git_commit() -> str | None:
 def _environment() -> dict[str, Any]:
     import numba
 
-    from rfseek import __version__
+    from rfseek._version import __version__
 
     return {
         "rfseek": __version__,
