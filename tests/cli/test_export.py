@@ -107,3 +107,11 @@ def test_export_without_the_data_extra_names_it_and_writes_nothing(
     line = assert_one_line_error(run_main(["export", str(sweep), "--out", str(out)]))
     assert "pip install 'rfseek[data]'" in line and module in line
     assert not out.exists()
+
+
+def test_export_refuses_to_write_inside_the_result_it_reads(sweep: Path) -> None:
+    before = sorted(p.name for p in sweep.iterdir())
+    out = sweep / "table.csv"
+    line = assert_one_line_error(run_main(["export", str(sweep), "--out", str(out)]))
+    assert "inside the result" in line
+    assert sorted(p.name for p in sweep.iterdir()) == before

@@ -39,6 +39,7 @@ from rfseek.world import FloorPlan, builtin_names, load_map
 __all__ = [
     "EPISODE_OPTIONS",
     "CellOpt",
+    "MapArg",
     "OutOpt",
     "SchemaOption",
     "SourceOpt",
@@ -53,6 +54,13 @@ __all__ = [
 ]
 
 OutOpt = Annotated[Path, typer.Option("--out", help="Output file.")]
+MapArg = Annotated[
+    str,
+    typer.Argument(
+        help="Built-in map name, a .txt grid, or an image (dark = wall).",
+        autocompletion=lambda incomplete: [n for n in builtin_names() if n.startswith(incomplete)],
+    ),
+]
 CellOpt = Annotated[
     float | None,
     typer.Option(

@@ -3,9 +3,9 @@
 The table is ``rfseek.load`` (one row per episode) or ``rfseek.load_summary`` (one row per
 cell) of the folder (``rfseek.experiments.load``: columns, dtypes, censoring). The result is
 only read; the table is written atomically to ``--out`` (an existing file only with
-``--force``). CSV is spelled as the cell files are: booleans ``true``/``false``, floats that
-read back exactly, ``nan`` for a missing number, an empty field for a missing name. Parquet
-keeps the dtypes (pyarrow). Both need the ``data`` extra.
+``--force``; never inside the result folder). CSV is spelled as the cell files are: booleans
+``true``/``false``, floats that read back exactly, ``nan`` for a missing number, an empty
+field for a missing name. Parquet keeps the dtypes (pyarrow). Both need the ``data`` extra.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from rfseek.errors import ConfigError
+from rfseek.errors import ConfigError, OutputError
 from rfseek.outputs import atomic_path, atomic_write_text, check_outputs
 
 from . import _options as o
@@ -96,6 +96,13 @@ def export_command(
     require_pandas()
     if fmt == "parquet":
         require_pyarrow()
+    source = path.resolve()
+    target = out.resolve()
+    if source.is_dir() and target.is_relative_to(source):
+        raise OutputError(
+            f"--out {out}: inside the result {path}, which export only reads (a file there "
+            "would make the folder foreign to its own command); write the table elsewhere"
+        )
     check_outputs([("--out", out)], force=force)  # before reading anything
     frame = load_summary(path) if table == "summary" else load(path)
     if fmt == "csv":

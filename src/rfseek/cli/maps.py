@@ -22,7 +22,15 @@ from rfseek.world import (
 )
 
 from ._app import app
-from ._options import EPISODE_OPTIONS, SourceOpt, StartOpt, episode_options, load_plan
+from ._options import (
+    EPISODE_OPTIONS,
+    CellOpt,
+    MapArg,
+    SourceOpt,
+    StartOpt,
+    episode_options,
+    load_plan,
+)
 from ._outputs import ForceOpt
 
 # The channel options of the schema (``--pathloss``, ``--shadowing-db``, …) for ``map show``.
@@ -35,15 +43,6 @@ map_app = typer.Typer(
 )
 app.add_typer(map_app, name="map")
 
-MapArg = Annotated[
-    str, typer.Argument(help="Built-in map name, a .txt grid, or an image (dark = wall).")
-]
-CellOpt = Annotated[
-    float | None,
-    typer.Option(
-        "--cell-m", help="Cell size [m]: overrides a .txt header; metres per pixel of an image."
-    ),
-]
 GoalOpt = Annotated[
     float, typer.Option("--goal-radius-m", help="Radius [m] of the oracle's goal disc.")
 ]

@@ -13,7 +13,7 @@ from rfseek.errors import ConfigError
 from rfseek.radio.radiomap import load_radio_map, save_npz, validate_for_plan
 
 from ._app import app
-from ._options import SourceOpt, StartOpt, load_plan
+from ._options import MapArg, SourceOpt, StartOpt, load_plan
 
 radiomap_app = typer.Typer(
     help="Radio maps (mean path gain over a floor): ray-trace one with Sionna RT, draw one."
@@ -22,9 +22,6 @@ radiomap_app = typer.Typer(
 )
 app.add_typer(radiomap_app, name="radiomap")
 
-PlanArg = Annotated[
-    str, typer.Argument(help="Built-in map name, a .txt grid, or an image (dark = wall).")
-]
 PlanCellOpt = Annotated[
     float | None,
     typer.Option("--plan-cell-m", help="Cell size [m] of the floor plan (as map --cell-m)."),
@@ -33,7 +30,7 @@ PlanCellOpt = Annotated[
 
 @radiomap_app.command("build")
 def build_command(
-    plan_name: PlanArg,
+    plan_name: MapArg,
     out: Annotated[Path, typer.Option("--out", help="Radio map file to write (.npz).")],
     cell_m: Annotated[
         float | None, typer.Option("--cell-m", help="Cell size of the map [m] (default: plan's).")
