@@ -92,10 +92,12 @@ def test_export_wrong_choice_is_one_line_listing_the_choices(
 def test_export_unknown_suffix_and_foreign_folder_are_one_line(sweep: Path, tmp_path: Path) -> None:
     line = assert_one_line_error(run_main(["export", str(sweep), "--out", str(tmp_path / "t")]))
     assert "--format" in line
-    line = assert_one_line_error(
-        run_main(["export", str(tmp_path), "--out", str(tmp_path / "a.csv")])
-    )
-    assert "not an rfseek result" in line and not (tmp_path / "a.csv").exists()
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine\n")
+    out = tmp_path / "a.csv"
+    line = assert_one_line_error(run_main(["export", str(foreign), "--out", str(out)]))
+    assert "not an rfseek result" in line and not out.exists()
 
 
 @pytest.mark.parametrize(("module", "fmt"), [("pandas", "csv"), ("pyarrow", "parquet")])
