@@ -27,6 +27,7 @@ theme:
 nav:
   - Home: index.md
   - Quick start: quickstart.md
+  - Tutorial: examples/quickstart.ipynb
   - The model: model.md
   # One page per `rfseek` command, generated from the Typer app (docs/hooks/cli_pages.py)
   # after this index: new commands appear without an edit here.

@@ -13,17 +13,15 @@ from rfseek.errors import ConfigError
 from rfseek.radio.radiomap import load_radio_map, save_npz, validate_for_plan
 
 from ._app import app
-from ._options import SourceOpt, StartOpt, load_plan
+from ._options import MapArg, SourceOpt, StartOpt, load_plan
 
 radiomap_app = typer.Typer(
-    help="Radio maps (mean path gain over a floor): ray-trace one with Sionna RT, draw one.",
+    help="Radio maps (mean path gain over a floor): ray-trace one with Sionna RT, draw one."
+    "\n\nExample: rfseek radiomap build office-120x75 --out map.npz --cell-m 1",
     no_args_is_help=True,
 )
 app.add_typer(radiomap_app, name="radiomap")
 
-PlanArg = Annotated[
-    str, typer.Argument(help="Built-in map name, a .txt grid, or an image (dark = wall).")
-]
 PlanCellOpt = Annotated[
     float | None,
     typer.Option("--plan-cell-m", help="Cell size [m] of the floor plan (as map --cell-m)."),
@@ -32,7 +30,7 @@ PlanCellOpt = Annotated[
 
 @radiomap_app.command("build")
 def build_command(
-    plan_name: PlanArg,
+    plan_name: MapArg,
     out: Annotated[Path, typer.Option("--out", help="Radio map file to write (.npz).")],
     cell_m: Annotated[
         float | None, typer.Option("--cell-m", help="Cell size of the map [m] (default: plan's).")
@@ -68,7 +66,10 @@ def build_command(
     start: StartOpt = None,
     source: SourceOpt = None,
 ) -> None:
-    """Ray-trace the mean path gain over a floor plan (Sionna RT, extra rfseek[rt])."""
+    """Ray-trace the mean path gain over a floor plan (Sionna RT, extra rfseek[rt]).
+
+    Example: rfseek radiomap build toy --out toy.npz --cell-m 1
+    """
     if out.suffix.lower() != ".npz":
         raise ConfigError(f"--out {out}: radio maps are written as .npz; use that suffix")
     plan = load_plan(plan_name, plan_cell_m, start, source)
@@ -114,7 +115,10 @@ def show_command(
     ] = None,
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write a PDF next to the PNG.")] = False,
 ) -> None:
-    """Draw a radio map as a heat map of mean path gain [dB] (walls drawn with --map)."""
+    """Draw a radio map as a heat map of mean path gain [dB] (walls drawn with --map).
+
+    Example: rfseek radiomap show toy.npz --map toy --out radiomap.png
+    """
     plan = None if plan_name is None else load_plan(plan_name, plan_cell_m, None, None)
     options: dict[str, object] = {}
     if map_file.suffix.lower() == ".csv":
