@@ -44,10 +44,9 @@ def _default(name: str) -> Any:
     return TrainConfig.model_fields[name].get_default()
 
 
-EXAMPLE = "\b\nExample: rfseek train --algo ppo --map toy --timesteps 20000 --out ppo-toy.zip"
 
 
-@app.command("train", epilog=EXAMPLE)
+@app.command("train")
 @o.episode_options(WORLD_OPTIONS)
 def train_command(
     cfg: RunConfig,
@@ -71,6 +70,8 @@ def train_command(
     The world is the one of run and fly (map, channel, episode rules, speed, window; --preset
     takes a preset's); --seed seeds the training. The file holds the model and the world it
     was trained in; its statistics come from the engine, truncated episodes censored.
+
+    Example: rfseek train --algo ppo --map toy --timesteps 20000 --out ppo-toy.zip
     """
     train = validate_train(
         {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "observation": observation},

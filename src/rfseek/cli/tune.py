@@ -27,7 +27,6 @@ if TYPE_CHECKING:
 
 __all__: list[str] = []
 
-EXAMPLE = "\b\nExample: rfseek tune configs/tune-calibration.toml --trials 30 --out out/tune"
 SHOWN_TRIALS = 10  # the table's rows: the best trials, and trial 0
 
 
@@ -62,7 +61,7 @@ def _fmt(value: object) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-@app.command("tune", epilog=EXAMPLE)
+@app.command("tune")
 def tune_command(
     config: Annotated[
         Path, typer.Argument(help="A tune config (.toml): a sweep's world and cells, [tune].")
@@ -92,6 +91,8 @@ def tune_command(
     Each trial's cells are scored by the censored median time over the oracle and the
     success rate (docs/model.md §5.6); every trial is stored as a sweep in DIR/trials/, the
     best as DIR/best.toml.
+
+    Example: rfseek tune configs/tune-calibration.toml --trials 30 --out out/tune
     """
     from rfseek.errors import ConfigError
     from rfseek.experiments.tune import load_tune_config, run_tune

@@ -34,6 +34,20 @@ NAVIGATOR_COLORS = (
 )  # fmt: skip
 
 
+LEGEND_LABEL_CHARS = 28  # a longer navigator label (a plugin's spec, a policy's path) is cut
+
+
+def legend_label(label: str) -> str:
+    """``label`` as the legend shows it: whole, or its last characters after an ellipsis.
+
+    A plugin navigator's label can be 64 characters (``sb3-…-policy.zip``); drawn whole, the
+    legend squeezes the axes to nothing. The end (the file or factory name) is kept.
+    """
+    if len(label) <= LEGEND_LABEL_CHARS:
+        return label
+    return "…" + label[-(LEGEND_LABEL_CHARS - 1) :]
+
+
 class BestCell(Protocol):
     """What the figure reads of a (map, navigator, speed)'s best cell."""
 
@@ -73,7 +87,9 @@ def compare_figure(best: Sequence[BestCell], *, title: str | None = None) -> Fig
             ratio = np.array([by_speed[v].censored_median_ratio if v in by_speed else np.nan
                               for v in speeds])  # fmt: skip
             shown = np.where(np.isfinite(ratio), ratio, np.nan)
-            ax.plot(xs, shown, "o", color=color, ms=5, label=agent if col == 0 else None)
+            ax.plot(
+                xs, shown, "o", color=color, ms=5, label=legend_label(agent) if col == 0 else None
+            )
             over = np.isinf(ratio)
             ax.plot(xs[over], np.full(over.sum(), top), "^", color=color, ms=6, mfc="white")
             ok = np.array([by_speed[v].summary.success_rate if v in by_speed else np.nan
