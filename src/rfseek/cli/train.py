@@ -71,7 +71,7 @@ def train_command(
     takes a preset's); --seed seeds the training. The file holds the model and the world it
     was trained in; its statistics come from the engine, truncated episodes censored.
 
-    Example: rfseek train --algo ppo --map toy --timesteps 20000 --out ppo-toy.zip
+    Example: rfseek train --algo dqn --map toy --timesteps 20000 --out dqn.zip
     """
     train = validate_train(
         {"algo": algo, "timesteps": timesteps, "n_envs": n_envs, "observation": observation},
