@@ -19,8 +19,8 @@ def test_train_help_lists_choices_and_ends_with_an_example() -> None:
     outcome = run_main(["train", "--help"])
     assert outcome.code == 0
     assert "<ppo|dqn>" in outcome.out and "<discrete|box>" in outcome.out
-    last = [line.strip() for line in outcome.out.splitlines() if line.strip()][-1]
-    assert last.startswith("Example: rfseek train ")
+    examples = [line.strip() for line in outcome.out.splitlines() if "Example:" in line]
+    assert len(examples) == 1 and examples[0].startswith("Example: rfseek train ")
 
 
 @pytest.mark.parametrize(

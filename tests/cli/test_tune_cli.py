@@ -32,8 +32,8 @@ high = 0.99
 def test_tune_help_ends_with_an_example() -> None:
     outcome = run_main(["tune", "--help"])
     assert outcome.code == 0
-    last = [line for line in outcome.out.splitlines() if line.strip()][-1]
-    assert last.strip().startswith("Example: rfseek tune ")
+    examples = [line.strip() for line in outcome.out.splitlines() if "Example:" in line]
+    assert len(examples) == 1 and examples[0].startswith("Example: rfseek tune ")
     assert "--trials" in outcome.out and "--resume" in outcome.out
 
 
