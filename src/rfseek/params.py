@@ -17,6 +17,10 @@ Sanity maxima, and why:
 - ``episodes`` ≤ 1e7 per cell, and no more than half the machine's memory at
   ``RESULT_BYTES_PER_EPISODE`` bytes an episode (the per-episode rows held before writing).
 - ``seed``: 0 ≤ seed ≤ 2^63 − 1 everywhere (a numpy ``SeedSequence`` entropy).
+- ``sensitivity_dbm`` (the receiver's, docs/model.md §3.3): −200 ≤ x ≤ 0 dBm, default None (every
+  sample received). Real 2.4 GHz receivers sit at −90 … −105 dBm (BLE 1 Mbps chips −95 … −99
+  dBm, the Core Specification's floor −70 dBm); 0 dBm is a receiver that hears nothing past a
+  metre, −200 dBm one that hears everything the path-loss models give on a floor.
 """
 
 from __future__ import annotations
@@ -38,10 +42,12 @@ __all__ = [
     "MAX_SAMPLES_PER_WINDOW",
     "MAX_SAMPLE_RATE_HZ",
     "MAX_SEED",
+    "MAX_SENSITIVITY_DBM",
     "MAX_SINUSOIDS",
     "MAX_SPEED_MPS",
     "MAX_T_MAX_S",
     "MAX_WINDOW_S",
+    "MIN_SENSITIVITY_DBM",
     "MIN_SINUSOIDS",
     "RESULT_BYTES_PER_EPISODE",
     "EpisodeConfig",
@@ -52,10 +58,12 @@ __all__ = [
     "Window",
     "bounded",
     "check_episode",
+    "check_sensitivity_dbm",
     "describe_error",
     "episode_memory_problem",
     "memory_budget_bytes",
     "sampling_problems",
+    "sensitivity_field",
     "short_repr",
     "validate_env_kwargs",
 ]
@@ -69,6 +77,8 @@ MAX_EPISODES = 10_000_000  # per cell
 MAX_SPEED_MPS = 100.0
 MAX_WINDOW_S = 3600.0
 MAX_T_MAX_S = 1e7
+MIN_SENSITIVITY_DBM = -200.0  # receiver sensitivity bounds [dBm] (see the module doc)
+MAX_SENSITIVITY_DBM = 0.0
 # Memory an episode holds until its cell is written: six result columns, a 10×8 Q-table and its
 # CSV row as a Python dict. tracemalloc over run_batch + rows() of 5000 toy-map episodes: 1.1 KiB
 # an episode; 2 KiB leaves room for the CSV writer and the summary.
@@ -128,6 +138,29 @@ Speed = Annotated[float, bounded("UAV speed v", "m/s", 0.0, MAX_SPEED_MPS)]
 Window = Annotated[float, bounded("averaging window T_S", "s", 0.0, MAX_WINDOW_S)]
 Seed = Annotated[int, bounded("root seed", "", 0, MAX_SEED, lo_open=False)]
 Episodes = Annotated[int, bounded("episodes per cell", "", 1, MAX_EPISODES, lo_open=False)]
+
+
+def sensitivity_field() -> Any:
+    """The one declaration of the receiver sensitivity [dBm] (``sensitivity_dbm``): bounds,
+    unit, default None = no floor. Every door's field is this (``ChannelConfig``, the
+    ``--sensitivity-dbm`` options generated from it) or checks through it (``Channel``)."""
+    return bounded(
+        "receiver sensitivity, below it a sample is lost (default: none)", "dBm",
+        MIN_SENSITIVITY_DBM, MAX_SENSITIVITY_DBM, lo_open=False, default=None,
+    )  # fmt: skip
+
+
+class _Receiver(Record):
+    sensitivity_dbm: float | None = sensitivity_field()
+
+
+def check_sensitivity_dbm(value: Any) -> float | None:
+    """``value`` as a receiver sensitivity [dBm] (None = no floor), checked against
+    ``sensitivity_field``: one ``ConfigError`` line naming the bound otherwise."""
+    try:
+        return _Receiver.model_validate({"sensitivity_dbm": value}).sensitivity_dbm
+    except ValidationError as exc:
+        raise ConfigError("; ".join(describe_error(e, _Receiver) for e in exc.errors())) from None
 
 
 def memory_budget_bytes() -> int:

@@ -38,7 +38,7 @@ from rfseek.radio.propagation import (
     los_from_gaussian,
 )
 from rfseek.radio.shadowing import Shadowing, draw_shadowing, unit_fields
-from rfseek.radio.site import NO_GRID, NO_MASK, NO_RHO, ORIGIN, Site
+from rfseek.radio.site import NO_GRID, NO_MASK, NO_RHO, ORIGIN, Site, no_site
 from rfseek.world import FloorPlan
 from rfseek.world.crossings import crossing_field
 from rfseek.world.materials import DEFAULT_LOSS_DB
@@ -124,6 +124,8 @@ class SiteFields:
     lines: npt.NDArray[np.float64] = field(default_factory=lambda: ZERO_LINES)
     cell_m: float = 1.0  # the floor plan's cell side [m] (the cell fields' grid)
     los_draw: LosDraw | None = None  # los_rule = "probability": LOS drawn per episode
+    # The receiver's sensitivity [dBm] (Channel.sensitivity_dbm; None: every sample received).
+    sensitivity_dbm: float | None = None
 
     @property
     def active(self) -> bool:
@@ -133,15 +135,20 @@ class SiteFields:
         )
 
     def episode_site(self, rng: np.random.Generator) -> Site | None:
-        """The kernel's site for one episode (its shadowing drawn from ``rng``), or None."""
+        """The kernel's site for one episode (its shadowing drawn from ``rng``), or None.
+
+        None (the sensor's site-free loop) only without site terms and without a receiver
+        sensitivity; a sensitivity alone gives a site that adds nothing but the floor, and
+        draws nothing from ``rng``."""
         if not self.active:
-            return None
+            return None if self.sensitivity_dbm is None else no_site(self.sensitivity_dbm)
         if self.los_draw is not None:
             return self.with_los(self.los_draw.draw(rng)).episode_site(rng)
+        floor = -math.inf if self.sensitivity_dbm is None else float(self.sensitivity_dbm)
         return Site(
             True, self.loss_db, self.los, self.cell_m, float(self.k_plus_1), self.field_db,
             self.draw_shadow(rng), self.field_origin_m, float(self.field_cell_m),
-            self.shadow_rho,
+            self.shadow_rho, floor,
         )  # fmt: skip
 
     def with_los(self, los: npt.NDArray[np.bool_]) -> SiteFields:
@@ -270,6 +277,7 @@ def build_site(plan: FloorPlan, channel: Channel) -> SiteFields:
         lines=pl.lines,
         cell_m=float(plan.cell_m),
         los_draw=los_draw,
+        sensitivity_dbm=channel.sensitivity_dbm,
     )
     gain = None
     if b.radio_map is not None:

@@ -30,6 +30,7 @@ from rfseek.params import (
     describe_error,
     episode_memory_problem,
     sampling_problems,
+    sensitivity_field,
 )
 from rfseek.params import Episodes as _Episodes
 from rfseek.params import Record as _Record
@@ -98,6 +99,7 @@ class ChannelConfig(_Record):
         "RSS sample rate f_rss", "Hz", 0.0, MAX_SAMPLE_RATE_HZ, default=100.0
     )
     average: Literal["db", "linear"] = Field("db", description="window average")
+    sensitivity_dbm: float | None = sensitivity_field()
     # The building (radio/building.py): None = the model's default.
     wall_loss_heavy_db: float | None = _bounded(
         "loss per heavy wall crossed", "dB", 0.0, 200.0, lo_open=False, default=None
@@ -188,6 +190,7 @@ class ChannelConfig(_Record):
             sample_rate_hz=self.sample_rate_hz,
             average=self.average,
             building=building,
+            sensitivity_dbm=self.sensitivity_dbm,
         )
 
 

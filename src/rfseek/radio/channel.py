@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 from rfseek.errors import ConfigError, check_choice, check_finite, check_positive
+from rfseek.params import check_sensitivity_dbm
 
 from .building import Building
 from .fading import Fading
@@ -28,6 +29,10 @@ class Channel:
         sample_rate_hz: RSS sampling rate f_rss [Hz] (100 Hz: *assumed*).
         average: ``db`` (mean of dB values, default) or ``linear`` (dB of mean power).
         building: walls, shadowing and LOS fading (``radio/building.py``; none by default).
+        sensitivity_dbm: the receiver's sensitivity [dBm]: a sample below it is not received,
+            the window average is taken over the received samples and an epoch with none
+            reads the sensitivity (docs/model.md §3.3). None (default): every sample is
+            received, the paper's channel.
     """
 
     p_tx_dbm: float = 0.0
@@ -36,8 +41,10 @@ class Channel:
     sample_rate_hz: float = 100.0
     average: str = "db"
     building: Building = field(default_factory=Building)
+    sensitivity_dbm: float | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "sensitivity_dbm", check_sensitivity_dbm(self.sensitivity_dbm))
         check_finite("p_tx_dbm", self.p_tx_dbm, "dBm")
         check_positive("sample_rate_hz", self.sample_rate_hz, "Hz")
         check_choice("average", self.average, AVERAGING)

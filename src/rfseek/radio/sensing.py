@@ -47,7 +47,7 @@ from .sensing_kernels import (
     sense_line,
     sense_window,
 )
-from .site import Site
+from .site import Site, no_site
 
 __all__ = [
     "ANCHOR_BLOCK",
@@ -118,7 +118,8 @@ def window_rss(
 
     ``flown_m`` (default speed·window) shortens the flight: the UAV then hovers at the stop
     point for the rest of the window. ``site`` adds the site-specific terms (none by
-    default). This calls the engine's compiled kernel.
+    default); the channel's receiver sensitivity, if any, applies with or without them (lost
+    samples are NaN in ``samples_dbm``). This calls the engine's compiled kernel.
     """
     check_positive("speed_mps", speed_mps, "m/s")
     check_finite("heading_rad", heading_rad, "rad")
@@ -134,9 +135,13 @@ def window_rss(
     ux, uy = math.cos(heading_rad), math.sin(heading_rad)
     scratch = np.empty((4, fading_field.table.shape[1]))
     out = np.empty(n)
+    floor = channel.sensitivity_dbm
+    if site is not None and site.active:
+        site = site._replace(sensitivity_dbm=-math.inf if floor is None else float(floor))
+    else:
+        site = None if floor is None else no_site(floor)
     mean = sense_window(
-        sensor_of(channel, fading_field), fading_field.table, rng,
-        site if site is not None and site.active else None, scratch,
+        sensor_of(channel, fading_field), fading_field.table, rng, site, scratch,
         float(source_m[0]), float(source_m[1]),
         float(start_m[0]), float(start_m[1]), t0_s, ux, uy, length, speed_mps, window_s, n, out,
     )  # fmt: skip

@@ -139,13 +139,16 @@ def sense_leg(
     A ``site`` (None: none) adds its gain [dB] to each sample (summed apart, or multiplied into
     the linear power) and, where its cell has no line of sight and the table is Rician, takes
     the diffuse waves alone (``radio/site.py``), run by run (``_sense_leg_site``); with None
-    the loop below is the paper's, free of any site term.
+    the loop below is the paper's, free of any site term. A site with a receiver sensitivity
+    sums (and stores) only the received samples, the lost ones stored as NaN
+    (``sense_window`` divides by their count).
     """
     if site is not None:
-        return _sense_leg_site(
+        acc_site, x_end, y_end, _ = _sense_leg_site(
             lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
             source_x, source_y, x, y, dx, dy, n, linear, out, out_offset,
         )  # fmt: skip
+        return acc_site, x_end, y_end
     store = out.shape[0] >= out_offset + n
     d2_min = lines[4]
     d2_cross, second_above = _second_line_region(lines)
@@ -250,11 +253,20 @@ def _sense_leg_site(
     linear: bool,
     out: npt.NDArray[np.float64],
     out_offset: int,
-) -> tuple[float, float, float]:
+) -> tuple[float, float, float, int]:
     """``sense_leg`` with a site's terms, run by run (``radio/site.py``: ``site_run``): the
     site's lookups happen once per run, and the sample loop inside a run does the paper's work
-    plus one multiply-add for the gain."""
+    plus one multiply-add for the gain. Returns (sum, x, y, samples received).
+
+    With a receiver sensitivity (``site.sensitivity_dbm`` > −inf) each sample's RSS [dBm] is
+    formed and compared with it: a sample at or above it is received and summed (its dB, or
+    its power [mW] in linear mode), a sample below it is lost (stored as NaN). Without one
+    every sample is received and the sum is the closed form of ``sense_leg``."""
     store = out.shape[0] >= out_offset + n
+    floor_dbm = site.sensitivity_dbm
+    floored = floor_dbm > -math.inf
+    received = 0
+    sum_rx = 0.0  # Σ over the received samples: dB, or mW in linear mode (floored only)
     d2_min = lines[4]
     d2_cross, second_above = _second_line_region(lines)
     n1, prod1, log1, lin1 = 0, 1.0, 0.0, 0.0
@@ -330,6 +342,19 @@ def _sense_leg_site(
             ddx = x - source_x
             ddy = y - source_y
             d2 = ddx * ddx + ddy * ddy
+            if floored:
+                sample = (
+                    p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
+                    + gain_db
+                )  # fmt: skip
+                if sample >= floor_dbm:
+                    received += 1
+                    sum_rx += 10.0 ** (sample / 10.0) if linear else sample
+                else:
+                    sample = math.nan
+                if store:
+                    out[out_offset + i + j] = sample
+                continue
             if store:
                 out[out_offset + i + j] = (
                     p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
@@ -353,17 +378,19 @@ def _sense_leg_site(
                     n1 += 1
                     prod1, log1 = _fold_in(prod1, log1, d2)
         i += count
+    if floored:
+        return sum_rx, x, y, received
     if linear:
         acc = 0.0
         if n > 0:
             acc = lin1 * 10.0 ** ((p_tx_dbm - lines[0]) / 10.0)
             acc += lin2 * 10.0 ** ((p_tx_dbm - lines[2]) / 10.0)
-        return acc, x, y
+        return acc, x, y, n
     acc = n1 * (p_tx_dbm - lines[0]) - lines[1] * (log1 + math.log10(prod1))
     if n2 > 0:
         acc += n2 * (p_tx_dbm - lines[2]) - lines[3] * (log2 + math.log10(prod2))
     acc += 10.0 * (log_p + math.log10(prod_p)) + site_sum
-    return acc, x, y
+    return acc, x, y, n
 
 
 @nb.njit(cache=True, nogil=True)
@@ -393,6 +420,10 @@ def sense_window(
     The phasors are anchored directly at the epoch's start, so every epoch is exact to
     rounding. Samples go to ``out`` when it has room for n of them. ``scratch`` (4, M) is work
     space for the phasors and their rotors.
+
+    With a receiver sensitivity on ``site`` (docs/model.md §3.3) the reading is the average
+    over the received samples (those at or above it; the lost ones are stored as NaN), and an
+    epoch that received none reads the sensitivity itself.
     """
     lines, p_tx_dbm, generator, iid_sigma = (
         sensor.lines, sensor.p_tx_dbm, sensor.generator, sensor.iid_sigma
@@ -411,10 +442,17 @@ def sense_window(
         hdx, hdy = 0.0, 0.0
     anchor_phasors(table, ex, ey, re, im)
     step_rotors(table, edx, edy, rot_re, rot_im)
-    acc, x, y = sense_leg(
-        lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
-        source_x, source_y, x0, y0, step * ux, step * uy, n_move, linear, out, 0,
-    )  # fmt: skip
+    if site is not None:
+        acc, x, y, received = _sense_leg_site(
+            lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
+            source_x, source_y, x0, y0, step * ux, step * uy, n_move, linear, out, 0,
+        )  # fmt: skip
+    else:
+        acc, x, y = sense_leg(
+            lines, p_tx_dbm, generator, iid_sigma, rng, None, re, im, rot_re, rot_im,
+            source_x, source_y, x0, y0, step * ux, step * uy, n_move, linear, out, 0,
+        )  # fmt: skip
+        received = n_move
     n_hover = n - n_move
     if n_hover > 0:
         # Finish the leg at the stop point, then hover there for the remaining samples.
@@ -425,11 +463,27 @@ def sense_window(
         else:
             anchor_phasors(table, x_stop, y_stop, re, im)
         step_rotors(table, hdx, hdy, rot_re, rot_im)
-        acc2, _, _ = sense_leg(
-            lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
-            source_x, source_y, x_stop, y_stop, 0.0, 0.0, n_hover, linear, out, n_move,
-        )  # fmt: skip
+        if site is not None:
+            acc2, _, _, received2 = _sense_leg_site(
+                lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
+                source_x, source_y, x_stop, y_stop, 0.0, 0.0, n_hover, linear, out, n_move,
+            )  # fmt: skip
+        else:
+            acc2, _, _ = sense_leg(
+                lines, p_tx_dbm, generator, iid_sigma, rng, None, re, im, rot_re, rot_im,
+                source_x, source_y, x_stop, y_stop, 0.0, 0.0, n_hover, linear, out, n_move,
+            )  # fmt: skip
+            received2 = n_hover
         acc += acc2
+        received += received2
+    if site is not None:  # noqa: SIM102 - numba prunes this test alone for site None
+        if site.sensitivity_dbm > -math.inf:
+            # The receiver's report: the average over the samples it received; none = the floor.
+            if received == 0:
+                return site.sensitivity_dbm
+            if linear:
+                return 10.0 * math.log10(max(acc / received, POWER_FLOOR))
+            return acc / received
     if linear:
         return 10.0 * math.log10(max(acc / n, POWER_FLOOR))
     return acc / n

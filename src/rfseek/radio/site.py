@@ -13,6 +13,8 @@ line PL(d) = a + b·log10(d²) (``pathloss.py``) the sensor adds, per sample at 
   ``shadow_db`` one realisation of the correlated shadowing per episode, its interpolation
   renormalised to the nodes' variance with the neighbour correlations of the sample's
   condition (LOS or NLOS).
+- ``sensitivity_dbm``: the receiver's floor (−inf: none); a sample below it is not received
+  (the sensor then keeps its own per-sample accumulator of the received samples).
 - ``los`` (ny, nx): geometric line of sight per cell. Where it is False and ``k_plus_1`` > 1,
   the fast fading is Rayleigh: the diffuse waves alone, rescaled to unit mean power
   (the LOS wave is the table's last column, ``fading.py``); where it is True the full
@@ -41,11 +43,14 @@ __all__ = [
     "NO_RHO",
     "ORIGIN",
     "Site",
+    "SiteTerms",
     "cell_run",
+    "has_floor",
     "no_site",
     "node_run",
     "run_cap",
     "site_gain_at",
+    "site_terms_at",
 ]
 
 NO_GRID = np.zeros((0, 0), dtype=np.float64)  # "no field" (read-only)
@@ -73,38 +78,67 @@ class Site(NamedTuple):
     # Neighbour correlations of the shadowing's unit fields, [ρ(h), ρ(√2·h)] in LOS then
     # NLOS: the interpolation is renormalised to unit variance (``shadowing.shadow_at``).
     shadow_rho: npt.NDArray[np.float64]  # (4,)
+    # The receiver's sensitivity [dBm] (−inf: none): a sample below it is not received, the
+    # window averages the received ones (docs/model.md §3.3). Carried here so that a channel
+    # without a floor keeps the sensor's site-free loop (``site`` None) untouched.
+    sensitivity_dbm: float = -math.inf
 
 
-def site_gain_at(site: Site, x: float, y: float) -> tuple[float, bool]:
-    """(gain [dB] the site adds at (x, y), geometric LOS there): −loss + field + shadow.
+class SiteTerms(NamedTuple):
+    """What a site adds at one point, term by term [dB] (``site_terms_at``)."""
 
-    The per-point reference of what the sensor's runs evaluate (exact at a run's ends; the
-    cell terms exact everywhere): for traces and tests, not for the sample loop.
-    """
+    loss_db: float  # the cell's excess loss (walls, NLOS formula)
+    field_db: float  # the static smooth gain (a radio map's)
+    shadow_db: float  # this episode's shadowing
+    los: bool  # the cell's LOS condition
+
+    @property
+    def gain_db(self) -> float:
+        """−loss + field + shadow: what the sensor adds to the distance line [dB]."""
+        return -self.loss_db + self.field_db + self.shadow_db
+
+
+def site_terms_at(site: Site, x: float, y: float) -> SiteTerms:
+    """The site's terms at (x, y): the per-point reference of what the sensor's runs evaluate
+    (exact at a run's ends; the cell terms exact everywhere), for traces and tests."""
     from rfseek.radio.shadowing import shadow_at
 
-    gain = 0.0
+    loss = field = shadow = 0.0
     los = True
     if site.loss_db.shape[0] > 0:  # the cell fields: loss_db and los, of the floor's shape
         ny, nx = site.loss_db.shape
         fx, fy = x / site.cell_m, y / site.cell_m
         ix = min(int(fx), nx - 1) if fx > 0.0 else 0
         iy = min(int(fy), ny - 1) if fy > 0.0 else 0
-        gain -= float(site.loss_db[iy, ix])
+        loss = float(site.loss_db[iy, ix])
         los = bool(site.los[iy, ix])
     origin, h = site.field_origin_m, site.field_cell_m
     if site.field_db.shape[0] > 0:
-        gain += float(shadow_at(site.field_db, origin, h, x, y, 1.0, 1.0))
+        field = float(shadow_at(site.field_db, origin, h, x, y, 1.0, 1.0))
     if site.shadow_db.shape[0] > 0:
         k = 0 if los else 2
         rho = site.shadow_rho
-        gain += float(shadow_at(site.shadow_db, origin, h, x, y, rho[k], rho[k + 1]))
-    return gain, los
+        shadow = float(shadow_at(site.shadow_db, origin, h, x, y, rho[k], rho[k + 1]))
+    return SiteTerms(loss, field, shadow, los)
 
 
-def no_site() -> Site:
-    """A site that adds nothing: the distance path loss and the fading table alone."""
-    return Site(False, NO_GRID, NO_MASK, 1.0, 1.0, NO_GRID, NO_GRID, ORIGIN, 1.0, NO_RHO)
+def site_gain_at(site: Site, x: float, y: float) -> tuple[float, bool]:
+    """(gain [dB] the site adds at (x, y), its LOS there): −loss + field + shadow
+    (``site_terms_at``)."""
+    terms = site_terms_at(site, x, y)
+    return terms.gain_db, terms.los
+
+
+def no_site(sensitivity_dbm: float | None = None) -> Site:
+    """A site that adds nothing: the distance path loss and the fading table alone (with the
+    receiver's ``sensitivity_dbm`` [dBm] floor, if given)."""
+    floor = -math.inf if sensitivity_dbm is None else float(sensitivity_dbm)
+    return Site(False, NO_GRID, NO_MASK, 1.0, 1.0, NO_GRID, NO_GRID, ORIGIN, 1.0, NO_RHO, floor)
+
+
+def has_floor(site: Site | None) -> bool:
+    """Whether ``site`` carries a receiver sensitivity (the sensor must then take its runs)."""
+    return site is not None and site.sensitivity_dbm > -math.inf
 
 
 # A run spans at most this fraction of the node spacing (the smooth terms are linear in it).
