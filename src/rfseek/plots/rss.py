@@ -20,6 +20,9 @@ RSS_COLOR = "#1f5fa8"
 PATHLOSS_COLOR = "#222222"
 FADE_COLOR = "#c0392b"
 WALL_COLOR = "#8e5a2b"
+LOST_COLOR = "#b0b0b0"
+SENSITIVITY_COLOR = "#7b3294"
+NLOS_COLOR = "#f0e6d8"
 
 
 @dataclass(frozen=True)
@@ -31,6 +34,21 @@ class SpeedTrace:
     trace: LineTrace
     # (n,) True where the sample lies in a wall cell (a trace on a floor); None without a floor.
     in_wall: npt.NDArray[np.bool_] | None = None
+    # On a floor, per sample: walls on the straight line to the source (all materials), the
+    # LOS condition, and the shadowing [dB] (0 without); None without a floor.
+    walls_crossed: npt.NDArray[np.int64] | None = None
+    los: npt.NDArray[np.bool_] | None = None
+    shadowing_db: npt.NDArray[np.float64] | None = None
+    # The receiver's sensitivity [dBm]: samples below it would be lost (None: none).
+    sensitivity_dbm: float | None = None
+
+    @property
+    def received(self) -> npt.NDArray[np.bool_]:
+        """(n,) True where the receiver gets the sample (RSS at or above its sensitivity)."""
+        rss = self.trace.rss_dbm
+        if self.sensitivity_dbm is None:
+            return np.ones(rss.shape, dtype=np.bool_)
+        return np.asarray(rss >= self.sensitivity_dbm, dtype=np.bool_)
 
 
 def rss_trace_figure(
@@ -43,13 +61,26 @@ def rss_trace_figure(
     """Stacked panels (one per speed, shared axes) of RSS [dBm] against time [s].
 
     Each panel draws the sampled RSS, the path-loss line P_tx − PL(d) it fades around, and
-    marks the deepest fade with its depth below that line.
+    marks the deepest fade with its depth below that line. On a floor it also marks where the
+    line enters a wall, shades the NLOS stretches, draws the mean without its shadowing
+    (when there is shadowing) and, on a right-hand axis, the walls between the UAV and the
+    source. With a receiver sensitivity the samples it would lose are grey, below its line.
     """
     fig = new_figure(7.0, 0.9 + panel_height_in * max(1, len(panels)))
     axes = fig.subplots(len(panels), 1, sharex=True, sharey=True, squeeze=False)[:, 0]
+    twins: list[Axes] = []  # the walls-to-source axes of a floor's panels
     for ax, panel in zip(axes, panels, strict=True):
         tr = panel.trace
-        ax.plot(tr.times_s, tr.rss_dbm, color=RSS_COLOR, lw=0.7, label="RSS")
+        if panel.sensitivity_dbm is None:
+            ax.plot(tr.times_s, tr.rss_dbm, color=RSS_COLOR, lw=0.7, label="RSS")
+        else:
+            got = panel.received
+            ax.plot(tr.times_s, np.where(got, np.nan, tr.rss_dbm), color=LOST_COLOR, lw=0.7,
+                    label="RSS, lost (below the sensitivity)")  # fmt: skip
+            ax.plot(tr.times_s, np.where(got, tr.rss_dbm, np.nan), color=RSS_COLOR, lw=0.7,
+                    label="RSS, received")  # fmt: skip
+            ax.axhline(panel.sensitivity_dbm, color=SENSITIVITY_COLOR, lw=1.0, ls="-.",
+                       label=f"receiver sensitivity {panel.sensitivity_dbm:g} dBm")  # fmt: skip
         on_site = panel.in_wall is not None
         ax.plot(
             tr.times_s,
@@ -62,8 +93,25 @@ def rss_trace_figure(
             if on_site
             else "P_tx − PL(d) (no fading)",
         )
+        if panel.shadowing_db is not None and np.any(panel.shadowing_db != 0.0):
+            ax.plot(
+                tr.times_s, p_tx_dbm - tr.pathloss_db - panel.shadowing_db, color=PATHLOSS_COLOR,
+                lw=0.8, ls=":", label="mean without its shadowing",
+            )  # fmt: skip
         if panel.in_wall is not None:
             _mark_walls(ax, tr.times_s, panel.in_wall)
+        if panel.los is not None:
+            _shade_nlos(ax, tr.times_s, panel.los)
+        if panel.walls_crossed is not None:
+            twin = ax.twinx()
+            twin.step(tr.times_s, panel.walls_crossed, where="post", color=WALL_COLOR, lw=0.9,
+                      alpha=0.8, label="walls to the source (right axis)")  # fmt: skip
+            twin.set_ylabel("walls to source", color=WALL_COLOR, fontsize=FONT_SIZE_PT)
+            twin.set_ylim(0.0, max(1.0, float(np.max(panel.walls_crossed))) * 1.15)
+            twin.tick_params(axis="y", colors=WALL_COLOR, labelsize=FONT_SIZE_PT)
+            ax.set_zorder(twin.get_zorder() + 1)  # the RSS over the staircase, not under it
+            ax.patch.set_visible(False)
+            twins.append(twin)
         k = int(np.argmin(tr.fading_db))
         ax.plot(
             tr.times_s[k],
@@ -96,7 +144,7 @@ def rss_trace_figure(
         ax.set_axisbelow(True)
         style_axes(ax)
     handles, labels = axes[0].get_legend_handles_labels()
-    for ax in axes[1:]:  # a label only some panels have (the walls crossed)
+    for ax in [*axes[1:], *twins]:  # a label only some panels have (the walls crossed)
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             if lab not in labels:
                 handles.append(h)
@@ -106,6 +154,9 @@ def rss_trace_figure(
     style_axes(axes[-1])
     lo = min(float(np.min(p.trace.rss_dbm)) for p in panels)
     hi = max(float(np.max(p.trace.rss_dbm)) for p in panels)
+    floors = [p.sensitivity_dbm for p in panels if p.sensitivity_dbm is not None]
+    if floors:  # keep the sensitivity's line in view
+        lo, hi = min(lo, *floors), max(hi, *floors)
     axes[0].set_ylim(lo - 6.0, hi + 0.12 * (hi - lo) + 3.0)  # room for the marks and labels
     t = np.concatenate([p.trace.times_s for p in panels])
     axes[0].set_xlim(float(t.min()), float(t.max()))
@@ -121,4 +172,17 @@ def _mark_walls(ax: Axes, times_s: npt.NDArray[np.float64], in_wall: npt.NDArray
         ax.axvline(
             float(times_s[k]), color=WALL_COLOR, lw=0.9, ls=":",
             label="wall crossed" if n == 0 else None,
+        )  # fmt: skip
+
+
+def _shade_nlos(ax: Axes, times_s: npt.NDArray[np.float64], los: npt.NDArray[np.bool_]) -> None:
+    """A light band over each stretch of samples without line of sight to the source."""
+    nlos = ~np.asarray(los, dtype=np.bool_)
+    edges = np.diff(np.concatenate([[0], nlos.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    last = len(times_s) - 1
+    for n, (a, b) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
+        ax.axvspan(
+            float(times_s[a]), float(times_s[min(b, last)]), color=NLOS_COLOR, lw=0, zorder=0,
+            label="NLOS (a wall between UAV and source)" if n == 0 else None,
         )  # fmt: skip
