@@ -25,8 +25,12 @@ from ._app import app
 from ._options import EPISODE_OPTIONS, SourceOpt, StartOpt, episode_options, load_plan
 from ._outputs import ForceOpt
 
-# The channel options of the schema (``--pathloss``, ``--shadowing-db``, …) for ``map show``.
-CHANNEL_OPTIONS = tuple(opt.path for opt in EPISODE_OPTIONS if opt.path.startswith("channel."))
+# The channel options of the schema (``--pathloss``, ``--shadowing-db``, …) for ``map show``
+# (not the receiver's sensitivity: the map shows the mean power, not what a receiver hears).
+CHANNEL_OPTIONS = tuple(
+    opt.path for opt in EPISODE_OPTIONS
+    if opt.path.startswith("channel.") and opt.path != "channel.sensitivity_dbm"
+)  # fmt: skip
 
 map_app = typer.Typer(
     help="Floor plans: list the built-ins, draw one, export one as a text grid.",
