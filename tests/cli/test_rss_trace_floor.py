@@ -81,7 +81,9 @@ def test_rss_trace_preset_flies_its_world_and_options_override_it(tmp_path: Path
         tmp_path, "--preset", "realistic", "--shadowing-db", "0", "--speed-mps", "4",
         "--duration-s", "2",
     )  # fmt: skip
-    assert tuple(header) == (*CSV_COLUMNS, *FLOOR_CSV_COLUMNS)
+    # The preset's receiver (−95 dBm) marks the samples it would lose.
+    assert tuple(header) == (*CSV_COLUMNS, *FLOOR_CSV_COLUMNS, "received")
+    np.testing.assert_array_equal(c["received"] == 1, c["rss_dbm"] >= -95.0)
     np.testing.assert_array_equal(c["shadowing_db"], 0.0)
     assert np.all(c["walls_crossed"] > 0)  # 100 m from the corner source, behind rooms
 

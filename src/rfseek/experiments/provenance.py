@@ -44,6 +44,7 @@ PROVENANCE: dict[str, str] = {
     "channel.k_factor": "paper (Rayleigh)",
     "channel.sample_rate_hz": "*assumed* (docs/model.md §2)",
     "channel.average": "model choice (dB mean, docs/model.md §3)",
+    "channel.sensitivity_dbm": "*assumed* (a BLE receiver's, docs/model.md §3.3)",
     "episode.obstacle_rule": "paper (redraw, docs/model.md §3)",
     "episode.success": "paper (s = 1, docs/model.md §5)",
     "episode.t_max_s": "*assumed* (docs/model.md §5)",
