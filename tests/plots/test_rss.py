@@ -54,7 +54,7 @@ def test_rss_trace_figure_on_a_floor_marks_walls_nlos_shadowing_and_lost_samples
     walls = [line for line in ax.get_lines() if line.get_linestyle() == ":" and
              len(line.get_xdata()) == 2]  # fmt: skip
     assert len(walls) == 2
-    bands = [p for p in ax.patches if isinstance(p, Rectangle)]
+    bands = [p for p in twin.patches if isinstance(p, Rectangle)]  # behind the staircase
     assert len(bands) == 1
     (stairs,) = twin.get_lines()
     np.testing.assert_array_equal(stairs.get_ydata(), _panel(floor=True).walls_crossed)

@@ -100,10 +100,10 @@ def rss_trace_figure(
             )  # fmt: skip
         if panel.in_wall is not None:
             _mark_walls(ax, tr.times_s, panel.in_wall)
-        if panel.los is not None:
-            _shade_nlos(ax, tr.times_s, panel.los)
+        behind = ax  # where the NLOS bands go: under the RSS and the staircase
         if panel.walls_crossed is not None:
             twin = ax.twinx()
+            behind = twin
             twin.step(tr.times_s, panel.walls_crossed, where="post", color=WALL_COLOR, lw=0.9,
                       alpha=0.8, label="walls to the source (right axis)")  # fmt: skip
             twin.set_ylabel("walls to source", color=WALL_COLOR, fontsize=FONT_SIZE_PT)
@@ -112,6 +112,8 @@ def rss_trace_figure(
             ax.set_zorder(twin.get_zorder() + 1)  # the RSS over the staircase, not under it
             ax.patch.set_visible(False)
             twins.append(twin)
+        if panel.los is not None:
+            _shade_nlos(behind, tr.times_s, panel.los)
         k = int(np.argmin(tr.fading_db))
         ax.plot(
             tr.times_s[k],
