@@ -175,7 +175,7 @@ def rss_trace(
 ) -> None:
     """Draw RSS against time for UAVs flying straight toward the source at several speeds.
 
-    Example: rfseek rss-trace --preset realistic --out trace.png
+    Example: rfseek rss-trace --plan office-rooms-120x75 --out trace.png
     """
     from rfseek.radio import Channel, Fading, PathLoss
 
