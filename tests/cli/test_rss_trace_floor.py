@@ -79,9 +79,9 @@ def test_rss_trace_plan_default_start_is_a_free_point_on_the_line(tmp_path: Path
 def test_rss_trace_preset_flies_its_world_and_options_override_it(tmp_path: Path) -> None:
     header, c = _trace(
         tmp_path, "--preset", "realistic", "--shadowing-db", "0", "--speed-mps", "4",
-        "--duration-s", "2",
+        "--duration-s", "2", "--sensitivity-dbm", "-95",
     )  # fmt: skip
-    # The preset's receiver (−95 dBm) marks the samples it would lose.
+    # A receiver (−95 dBm) beside the preset marks the samples it would lose.
     assert tuple(header) == (*CSV_COLUMNS, *FLOOR_CSV_COLUMNS, "received")
     np.testing.assert_array_equal(c["received"] == 1, c["rss_dbm"] >= -95.0)
     np.testing.assert_array_equal(c["shadowing_db"], 0.0)

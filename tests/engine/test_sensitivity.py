@@ -122,7 +122,6 @@ def test_env_sensitivity_reports_at_or_above_the_floor() -> None:
     assert min(readings) >= FLOOR_DBM
 
 
-def test_presets_sensitivity_only_the_realistic_receiver_has_one() -> None:
-    assert preset("realistic").channel.sensitivity_dbm == -95.0
-    for name in ("paper", "quick", "calibration"):
+def test_presets_sensitivity_no_preset_has_one() -> None:
+    for name in ("paper", "quick", "calibration", "realistic"):
         assert preset(name).channel.sensitivity_dbm is None

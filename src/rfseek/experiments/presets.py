@@ -28,8 +28,6 @@ PAPER_SPEEDS_MPS = (1.0, 2.0, 4.0)  # [m/s] *assumed* (docs/model.md §6)
 PAPER_WINDOWS_S = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)  # [s] *assumed* (docs/model.md §6)
 PAPER_EPISODES = 1000  # per point, the paper's
 QUICK_EPISODES = 100  # per point: the quick sweep takes 30–60 s on 2 cores
-# The realistic preset's receiver [dBm]: *assumed*, a BLE 1 Mbps chip (docs/model.md §3.3).
-REALISTIC_SENSITIVITY_DBM = -95.0
 
 # Fig. 4a, 4b, 4c in that order (docs/model.md §6).
 PAPER_NAVIGATORS: tuple[dict[str, object], ...] = (
@@ -76,19 +74,15 @@ def realistic_preset() -> SweepConfig:
       Rayleigh in NLOS.
     - Success is physical: a sample within r_v = 5 m of the victim (the radius rule), since
       under walls and shadowing "P̄ above −40 dBm" no longer means "near the source".
-    - A real receiver: sensitivity ``REALISTIC_SENSITIVITY_DBM`` = −95 dBm (*assumed*: a BLE
-      1 Mbps chip's, e.g. the nRF54L15 datasheet's −95/−96 dBm); samples below it are lost,
-      the window averages the received ones (docs/model.md §3.3).
+    - No receiver sensitivity (``--sensitivity-dbm`` adds one, docs/model.md §3.3, §9.8: the
+      navigators do not treat lost samples as censored yet, so the preset keeps none).
     Speeds, windows, navigators and episodes are the paper preset's (*assumed* there).
     """
     return paper_preset().with_changes(
         {
             "name": "realistic",
             "map": {"name": "office-rooms-120x75"},
-            "channel": {
-                "pathloss": "3gpp-38.901-inh",
-                "sensitivity_dbm": REALISTIC_SENSITIVITY_DBM,
-            },
+            "channel": {"pathloss": "3gpp-38.901-inh"},
             "episode": {"success": "radius"},
         }
     )
