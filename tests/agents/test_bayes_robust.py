@@ -9,13 +9,14 @@ import pytest
 
 from rfseek.agents import BayesAgent, RobustBayesAgent, WallGrid, make_agent
 from rfseek.agents.base import EpochResult
-from rfseek.agents.bayes import BayesNavigator
-from rfseek.agents.bayes_robust import walls_to_points
+from rfseek.agents.bayes import BayesNavigator, fade_stats_db
+from rfseek.agents.bayes_robust import RobustBayesNavigator, walls_to_points
 from rfseek.engine import EpisodeSpec, run_batch
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel
 from rfseek.radio.pathloss import PathLoss
 from rfseek.world import FloorPlan, builtin_map, count_crossings
+from rfseek.world.distance import geodesic_field
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 
 from .test_bayes import assert_flies_free_space, assert_repeats_exactly
@@ -94,7 +95,7 @@ def test_robust_reaches_the_source_on_the_realistic_world() -> None:
 def test_robust_expected_planner_descends_the_mean_distance_of_its_draws() -> None:
     """The ``expected`` planner's field is the mean geodesic distance to the posterior's
     draws (a point mass: exactly the MAP planner's field), re-drawn only every few epochs."""
-    agent = RobustBayesAgent(resample_epochs=3)
+    agent = RobustBayesAgent(planner="expected", resample_epochs=3)
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
     rng = np.random.default_rng(1)
@@ -189,3 +190,68 @@ def test_nomap_run_learning_marks_the_blocked_leg_and_clears_what_it_flies_throu
     assert not nav.walls.any()
     with pytest.raises(ConfigError, match="learn_walls"):
         BayesAgent(learn_walls="all")
+
+
+def _point_masses(nav: RobustBayesNavigator, masses: dict[int, float]) -> None:
+    """Put the posterior's mass on a few hypotheses (relative weights, before the prior)."""
+    nav.s0 = 1.0
+    nav.s1[:] = 0.0
+    nav.s2[:] = 1e6
+    for k, w in masses.items():
+        nav.s2[:, k] = -2.0 * (np.log(w) - nav.grid.log_prior[k])
+
+
+def test_robust_commit_planner_keeps_its_goal_until_another_scores_switch_ratio_more() -> None:
+    agent = RobustBayesAgent(goal_radius_m=0.25)  # the disc holds the hypothesis alone
+    assert agent.planner == "commit"
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    here = geodesic_field(nav.plan, nav._cell_at(nav.x_m, nav.y_m))
+    dist = here[nav.grid.cell_index]
+    near, far = (int(k) for k in np.argsort(dist)[[10, -10]])
+    d0 = agent.travel_offset_m
+    ratio = (dist[far] + d0) / (dist[near] + d0)  # mass ratio at which both score the same
+    _point_masses(nav, {near: 1.0, far: 0.9 * ratio})
+    field = nav.goal_field(rng)
+    np.testing.assert_array_equal(field, geodesic_field(nav.plan, int(nav.grid.cell_index[near])))
+    # The far one now scores more, but less than switch_ratio times more: the goal stays.
+    _point_masses(nav, {near: 1.0, far: 1.3 * ratio})
+    assert nav._goal == near
+    np.testing.assert_array_equal(nav.goal_field(rng), field)
+    _point_masses(nav, {near: 1.0, far: 1.6 * ratio})
+    far_field = nav.goal_field(rng)
+    assert nav._goal == far
+    far_cell = int(nav.grid.cell_index[far])
+    np.testing.assert_array_equal(far_field, geodesic_field(nav.plan, far_cell))
+    with pytest.raises(ConfigError, match="switch_ratio"):
+        RobustBayesAgent(switch_ratio=0.5)
+    with pytest.raises(ConfigError, match="travel_offset_m"):
+        RobustBayesAgent(travel_offset_m=0.0)
+
+
+def test_robust_los_hypotheses_take_the_los_exponent() -> None:
+    """A hypothesis with no wall to the leg's middle is scored on the LOS line (n_LOS), one
+    behind a wall on the NLOS line plus its wall loss; a repeated reading at the same place
+    counts half."""
+    agent = RobustBayesAgent(exponents=(4.0,), los_exponents=(2.0,), wall_losses_db=(3.0,),
+                             shadowing_db=0.0, path_points=1)  # fmt: skip
+    view = EpisodeSpec(plan=ROOMS, agent=agent, channel=INH, speed_mps=2.0).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    x0, y0 = nav.x_m, nav.y_m
+    r = _result(nav, 2, 2, view.step_m, -80.0)  # north
+    (px,), (py,), _ = nav._path(x0, y0, r)  # path_points = 1: one point on the leg
+    nav.observe(r, np.random.default_rng(0))
+    walls = nav._walls_from(x0, y0 + 0.5 * view.step_m)
+    d = np.maximum(np.hypot(nav.grid.xy_m[:, 0] - px, nav.grid.xy_m[:, 1] - py), 1.0)
+    log_d = np.log10(d / agent.reference_m)
+    n_eff = min(float(view.n_samples), 1.0 + view.step_m / nav.decorrelation_m)
+    bias, fade_sd = fade_stats_db(view.channel, n_eff)
+    w = 1.0 / (fade_sd**2 + agent.model_sigma_db**2)
+    want = np.where(walls == 0, 20.0 * log_d, 40.0 * log_d + 3.0 * walls) - 80.0 - bias
+    np.testing.assert_allclose(nav.s1[0] / w, want, atol=1e-9)
+    assert (walls == 0).any() and (walls > 0).any()
+    s2 = nav.s2.copy()
+    nav.x_m, nav.y_m = x0, y0  # the same leg again: the same place, weight 1/2
+    nav.observe(_result(nav, 2, 2, view.step_m, -80.0), np.random.default_rng(0))
+    np.testing.assert_allclose(nav.s2 - s2, 0.5 * s2, rtol=1e-9)

@@ -3,7 +3,8 @@
 ``bayes`` assumes the exact path-loss line and P_tx of ``view.channel``. This one assumes only
 the *form* of an indoor model, with its parameters unknown:
 
-    P̄ = P0 − 10·n·⟨log10(d / d_ref)⟩ − L_w·W(c, p) + b(n_eff) + s + f
+    P̄ = P0 − 10·n·⟨log10(d / d_ref)⟩ − L_w·W(c, p) + b(n_eff) + s + f   (NLOS: W > 0)
+    P̄ = P0 − 10·n_LOS·⟨log10(d / d_ref)⟩ + b(n_eff) + s + f             (LOS: W = 0)
 
 - P0 = P_tx − PL(d_ref), the power at the reference distance d_ref = ``reference_m`` (4 m):
   unknown, uniform on [p_tx_lo − intercept_hi, p_tx_hi − intercept_lo], marginalised
@@ -15,6 +16,11 @@ the *form* of an indoor model, with its parameters unknown:
   exponent from starting at a high intercept, which put weak readings next to the source.
 - n: the distance exponent, unknown on ``exponents`` (*assumed* 1.6–4.0: 3GPP InH LOS 1.73,
   NLOS 3.83, free space 2); ⟨log10 d⟩ the mean over the window's path points (d ≥ 1 m).
+- n_LOS: the exponent where no wall of the plan lies between the hypothesis and the leg's
+  middle, unknown on ``los_exponents`` (*assumed* 1.6–2.4: InH LOS 1.73, WINNER II A1 LOS
+  1.87, free space 2), every indoor model's LOS line; both lines share P0 (at 4 m the
+  standards' LOS and NLOS lines lie within 1 dB). A source along the UAV's own aisle would be
+  loud: weak readings there refute it from far away. ``los_exponents = ()``: LOS takes n.
 - L_w: the loss per wall crossed, unknown on ``wall_losses_db`` (*assumed* 0–6 dB: an
   *effective* loss per wall, which with many walls crossed is far below one wall's
   penetration loss, as the measured multi-wall models' sub-linear count terms say); W(c, p)
@@ -30,23 +36,31 @@ the *form* of an indoor model, with its parameters unknown:
   terms f of the two windows taken independent).
 - f: the fast fading's window statistics b, σ_f as in ``bayes`` (Rayleigh).
 
-Per hypothesis and per (n, L_w) pair the filter keeps the sufficient statistics S0 = Σ w a²,
-S1 = Σ w a u, S2 = Σ w u² (a = 1 − ρ, w = 1/var); P0 is integrated out in closed form
-(log L = −½(S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0, s = S0^−½), and
-(n, L_w) is summed over with a uniform prior. All per-epoch work is numpy over (pairs,
-hypotheses); the wall counts from a leg's middle cell to every hypothesis are one compiled
-loop, remembered per cell.
+- Revisits: the shadowing and the fade field are fixed in space, so a reading whose leg middle
+  falls in a ``revisit_block_m`` (2 m, *assumed*) square where k earlier ones did repeats
+  their error; it is weighted 1/(1 + k) (the AR(1) chain is exact only along a straight path).
 
-Planning (``planner = "expected"``): not towards the MAP hypothesis, which under model mismatch
-is for most of the flight a wrong one near the UAV, but down the posterior's expected
-geodesic distance, estimated from ``plan_samples`` draws of the posterior re-drawn every
-``resample_epochs`` epochs (``goal_field``); the rest of the planner — feasible headings,
-revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s. ``planner = "map"`` is
-``bayes``'s planner.
+Per hypothesis and per (n_LOS, n, L_w) triple the filter keeps the sufficient statistics
+S0 = Σ w a², S1 = Σ w a u, S2 = Σ w u² (a = 1 − ρ, w = 1/var); P0 is integrated out in closed
+form (log L = −½(S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0, s = S0^−½),
+and the triples are summed over with a uniform prior. All per-epoch work is numpy over
+(triples, hypotheses); the wall counts from a leg's middle cell to every hypothesis are one
+compiled loop, remembered per cell.
+
+Planning (``planner = "commit"``): neither towards the MAP hypothesis, which under model
+mismatch is for most of the flight a wrong one near the UAV, nor down the posterior's expected
+distance, whose minimum lies *between* two modes (the UAV hovered there): it commits to a goal,
+the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass within
+``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 = ``travel_offset_m`` —, and
+keeps it until another scores ``switch_ratio`` times more (``goal_field``). The rest of the
+planner — feasible headings, revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s.
+``planner = "expected"``: the mean geodesic distance to ``plan_samples`` posterior draws
+re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``bayes``'s.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -54,7 +68,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 import numpy.typing as npt
-from scipy import special
+from scipy import sparse, spatial, special
 from scipy.sparse import csgraph
 
 from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
@@ -72,7 +86,19 @@ if TYPE_CHECKING:
 __all__ = ["RobustBayesAgent", "RobustBayesNavigator", "walls_to_points"]
 
 CROSSING_CACHE_SIZE = 4_000  # leg-middle cells whose wall counts a navigator remembers
-PLANNERS = ("expected", "map")
+GOAL_CACHE_SIZE = 256  # goals whose distance fields a navigator remembers
+PLANNERS = ("commit", "expected", "map")
+
+
+@functools.lru_cache(maxsize=8)
+def disc_neighbours(xy_m: bytes, n: int, radius_m: float) -> sparse.csr_array:
+    """(n, n) 0/1 sparse matrix: hypothesis j within ``radius_m`` [m] of hypothesis i
+    (``xy_m`` the (n, 2) float64 positions as bytes, for the cache)."""
+    xy = np.frombuffer(xy_m, dtype=np.float64).reshape(n, 2)
+    pairs = spatial.cKDTree(xy).query_pairs(radius_m, output_type="ndarray")
+    rows = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(n)])
+    cols = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
+    return sparse.csr_array((np.ones(rows.shape[0]), (rows, cols)), shape=(n, n))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -102,16 +128,26 @@ class RobustBayesAgent:
 
     Args:
         p_tx_range_dbm: prior range of the unknown P_tx [dBm] (*assumed*).
-        intercept_range_db: prior range of the path loss at 1 m [dB] (*assumed*).
+        intercept_range_db: prior range of the path loss at ``reference_m`` [dB] (*assumed*).
         exponents: the distance exponents n considered, uniform prior [-] (*assumed*).
+        los_exponents: the exponents n_LOS where no wall is crossed, uniform prior [-]
+            (*assumed*); empty: LOS takes n.
         wall_losses_db: the losses per wall crossed considered, uniform prior [dB] (*assumed*).
         shadowing_db: σ_s of the correlated shadowing [dB] (*assumed*).
         shadowing_corr_m: its decorrelation distance d_corr [m] (*assumed*).
         reference_m: the reference distance d_ref of the intercept, PL(d_ref) on
             ``intercept_range_db`` [m] (*assumed*).
-        planner: ``expected`` (descend the posterior's expected geodesic distance, estimated
-            from ``plan_samples`` draws re-drawn every ``resample_epochs`` epochs) or ``map``
-            (``bayes``'s: descend the distance to the MAP hypothesis).
+        revisit_block_m: a reading is weighted 1/(1 + k), k the earlier readings whose leg
+            middle fell in the same square of this side [m] (*assumed*); 0: off.
+        planner: ``commit`` (fly to a committed goal: the most mass found per metre,
+            ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected`` (descend
+            the posterior's expected geodesic distance, estimated from ``plan_samples`` draws
+            re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
+        goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
+            the success radius r_v).
+        travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1000).
+        switch_ratio: how many times more another goal must score to replace the committed
+            one [-] (*assumed*).
         grid_m, decorrelation_wavelengths, model_sigma_db, path_points, revisit_penalty,
             map_known, learn_walls: as ``BayesAgent``.
     """
@@ -119,11 +155,16 @@ class RobustBayesAgent:
     p_tx_range_dbm: tuple[float, float] = (0.0, 23.0)
     intercept_range_db: tuple[float, float] = (47.0, 57.0)
     exponents: tuple[float, ...] = (1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0)
+    los_exponents: tuple[float, ...] = (1.6, 2.0, 2.4)
     wall_losses_db: tuple[float, ...] = (0.0, 2.0, 4.0, 6.0)
     shadowing_db: float = 6.0
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
-    planner: str = "expected"
+    revisit_block_m: float = 2.0
+    planner: str = "commit"
+    goal_radius_m: float = 5.0
+    travel_offset_m: float = 20.0
+    switch_ratio: float = 1.5
     plan_samples: int = 32
     resample_epochs: int = 2
     grid_m: float = 1.0
@@ -142,6 +183,10 @@ class RobustBayesAgent:
         exps = _check_range("exponents", self.exponents, "-")
         if min(exps) <= 0.0:
             raise ConfigError(f"exponents must be > 0, got {exps}")
+        if self.los_exponents:
+            los = _check_range("los_exponents", self.los_exponents, "-")
+            if min(los) <= 0.0:
+                raise ConfigError(f"los_exponents must be > 0, got {los}")
         losses = _check_range("wall_losses_db", self.wall_losses_db, "dB")
         if min(losses) < 0.0:
             raise ConfigError(f"wall_losses_db must be >= 0 dB, got {losses}")
@@ -149,6 +194,11 @@ class RobustBayesAgent:
         check_positive("shadowing_corr_m", self.shadowing_corr_m, "m")
         check_positive("reference_m", self.reference_m, "m")
         check_choice("planner", self.planner, PLANNERS)
+        check_positive("goal_radius_m", self.goal_radius_m, "m")
+        check_positive("travel_offset_m", self.travel_offset_m, "m")
+        if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
+            raise ConfigError(f"switch_ratio must be a number >= 1, got {self.switch_ratio!r}")
+        check_nonnegative("revisit_block_m", self.revisit_block_m, "m")
         for name in ("plan_samples", "resample_epochs"):
             value = getattr(self, name)
             if isinstance(value, bool) or int(value) != value or value < 1:
@@ -162,7 +212,7 @@ class RobustBayesAgent:
 
     @property
     def p0_range_dbm(self) -> tuple[float, float]:
-        """Prior range of P0 = P_tx − PL(1 m) [dBm]."""
+        """Prior range of P0 = P_tx − PL(d_ref) [dBm]."""
         (p_lo, p_hi), (i_lo, i_hi) = self.p_tx_range_dbm, self.intercept_range_db
         return p_lo - i_hi, p_hi - i_lo
 
@@ -180,7 +230,8 @@ class RobustBayesAgent:
 
 
 class RobustBayesNavigator(BayesNavigator):
-    """One episode of the robust localizer: the (n, L_w, P0)-marginal filter, bayes's planner."""
+    """One episode of the robust localizer: the (n_LOS, n, L_w, P0)-marginal filter and its
+    committed-goal planner."""
 
     params: RobustBayesAgent  # type: ignore[assignment]
 
@@ -189,8 +240,13 @@ class RobustBayesNavigator(BayesNavigator):
         k = self.grid.xy_m.shape[0]
         exps = np.asarray(params.exponents, dtype=np.float64)
         losses = np.asarray(params.wall_losses_db, dtype=np.float64)
-        self._exp = np.repeat(exps, losses.shape[0])[:, None]  # (J, 1)
-        self._wall_db = np.tile(losses, exps.shape[0])[:, None]  # (J, 1)
+        los_exps = np.asarray(params.los_exponents or (np.nan,), dtype=np.float64)
+        # Every (n_LOS, n, L_w) triple, n_LOS slowest (NaN: LOS takes n).
+        grid = np.array(np.meshgrid(los_exps, exps, losses, indexing="ij")).reshape(3, -1)
+        self._exp_los = grid[0][:, None]  # (J, 1)
+        self._exp = grid[1][:, None]  # (J, 1)
+        self._wall_db = grid[2][:, None]  # (J, 1)
+        self._split_los = bool(params.los_exponents)
         j = self._exp.shape[0]
         self.s1 = np.zeros((j, k))
         self.s2 = np.zeros((j, k))
@@ -202,11 +258,18 @@ class RobustBayesNavigator(BayesNavigator):
         self._field: npt.NDArray[np.float64] | None = None
         self._field_epoch = -1
         self._field_plan = self.plan
+        self._readings: dict[tuple[int, int], int] = {}
+        self._goal: int | None = None  # committed hypothesis (planner = "commit")
+        self._goal_fields: dict[int, npt.NDArray[np.float64]] = {}
+        self._goal_plan = self.plan
+        xy = np.ascontiguousarray(self.grid.xy_m, dtype=np.float64)
+        self._disc = disc_neighbours(xy.tobytes(), xy.shape[0], params.goal_radius_m)
 
     def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """(ny·nx,) the field the planner descends [m].
 
-        ``map``: the geodesic distance to the MAP hypothesis (``bayes``'s). ``expected``: the
+        ``commit`` (the default): the geodesic distance to the committed goal
+        (``_commit_field``). ``map``: to the MAP hypothesis (``bayes``'s). ``expected``: the
         mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
         replacement; without the map, among those not on a learned wall), re-drawn every
         ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
@@ -215,6 +278,8 @@ class RobustBayesNavigator(BayesNavigator):
         params = self.params
         if params.planner == "map":
             return super().goal_field(rng)
+        if params.planner == "commit":
+            return self._commit_field()
         stale = self.epochs - self._field_epoch >= params.resample_epochs
         if self._field is None or stale or self._field_plan is not self.plan:
             log_p = self.log_posterior()
@@ -230,8 +295,50 @@ class RobustBayesNavigator(BayesNavigator):
             self._field_plan = self.plan
         return self._field
 
+    def _commit_field(self) -> npt.NDArray[np.float64]:
+        """(ny·nx,) the distance field [m] to the committed goal (planner ``commit``).
+
+        Score of a hypothesis c: M(c) / (D(c) + D0), with M(c) the posterior mass within
+        ``goal_radius_m`` of c (what flying to c would find), D(c) the geodesic distance from
+        the UAV to c and D0 = ``travel_offset_m``: mass found per metre of flight. The goal is
+        kept until another hypothesis scores ``switch_ratio`` times more (no dithering between
+        modes); arriving where the mass was refutes it (the readings there are strong if the
+        source is near), so the score falls and the goal moves on.
+        """
+        params = self.params
+        if self._goal_plan is not self.plan:  # a wall learned (map_known = False)
+            self._goal_fields.clear()
+            self._goal_plan = self.plan
+        p = self.posterior()
+        if not self.map_known:
+            p = np.where(self.walls.reshape(-1)[self.grid.cell_index], 0.0, p)
+        found = self._disc @ p  # (K,) mass within the goal radius
+        graph = free_cell_graph(self.plan)
+        here = np.asarray(
+            csgraph.dijkstra(graph, directed=False, indices=self._cell_at(self.x_m, self.y_m))
+        )
+        score = found / (here[self.grid.cell_index] + params.travel_offset_m)
+        best = int(np.argmax(score))
+        goal = self._goal
+        if goal is None or not score[best] <= params.switch_ratio * score[goal]:
+            goal = best
+        self._goal = goal
+        cell = int(self.grid.cell_index[goal])
+        field = self._goal_fields.get(cell)
+        if field is None:
+            field = np.asarray(csgraph.dijkstra(graph, directed=False, indices=cell))
+            if len(self._goal_fields) >= GOAL_CACHE_SIZE:
+                self._goal_fields.clear()
+            self._goal_fields[cell] = field
+        return field
+
+    def _cell_at(self, x_m: float, y_m: float) -> int:
+        ny, nx = self.walls.shape
+        cell = self.view.cell_m
+        return min(max(int(y_m / cell), 0), ny - 1) * nx + min(max(int(x_m / cell), 0), nx - 1)
+
     def log_posterior(self) -> npt.NDArray[np.float64]:
-        """(K,) log posterior of the hypotheses, (n, L_w, P0) summed out, normalised."""
+        """(K,) log posterior of the hypotheses, (n_LOS, n, L_w, P0) summed out, normalised."""
         if self.s0 == 0.0:
             log_l = np.zeros(self.grid.xy_m.shape[0])
         else:
@@ -287,15 +394,19 @@ class RobustBayesNavigator(BayesNavigator):
         d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
         # log10(d / d_ref), d clamped at 1 m
         log_d = 0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(params.reference_m)
-        if view.channel.average == "linear":
-            # dB of the mean linear gain d^−n over the points, per exponent: (J, K).
-            gain = np.stack([(10.0 ** (-e * log_d)) @ weight for e in self._exp[:, 0]])
-            dist_loss = -10.0 * np.log10(gain)
-        else:
-            dist_loss = 10.0 * self._exp * (log_d @ weight)[None, :]
         mid_x = x0 + 0.5 * r.flown_m * HEADING_UX[r.heading_flown]
         mid_y = y0 + 0.5 * r.flown_m * HEADING_UY[r.heading_flown]
         walls = self._walls_from(mid_x, mid_y)[None, :]  # (1, K)
+        exp = np.where(walls == 0.0, self._exp_los, self._exp) if self._split_los else self._exp
+        if view.channel.average == "linear":
+            # dB of the mean linear gain d^−n over the points, per exponent: (J, K).
+            values = np.unique(exp)
+            loss = {e: -10.0 * np.log10((10.0 ** (-e * log_d)) @ weight) for e in values}
+            dist_loss = np.zeros(exp.shape)
+            for e, row in loss.items():
+                dist_loss = np.where(exp == e, row[None, :], dist_loss)
+        else:
+            dist_loss = 10.0 * exp * (log_d @ weight)[None, :]
         resid = r.rss_avg_dbm - bias + dist_loss + self._wall_db * walls  # (J, K)
         sig_s2 = params.shadowing_db**2
         noise2 = fade_sd**2 + params.model_sigma_db**2
@@ -310,6 +421,13 @@ class RobustBayesNavigator(BayesNavigator):
             var = sig_s2 * (1.0 - rho * rho) + noise2 * (1.0 + rho * rho)
         a = 1.0 - rho
         w = 1.0 / var
+        if params.revisit_block_m > 0.0:
+            # The shadowing and the fade field are fixed in space: a reading whose leg middle
+            # falls where earlier ones did repeats their error. Weight 1/(1 + earlier ones).
+            key = (int(mid_x // params.revisit_block_m), int(mid_y // params.revisit_block_m))
+            seen = self._readings.get(key, 0)
+            self._readings[key] = seen + 1
+            w /= 1.0 + seen
         self.s0 += w * a * a
         self.s1 += w * a * u
         self.s2 += w * u * u
