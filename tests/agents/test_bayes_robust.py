@@ -84,10 +84,11 @@ def test_robust_finds_the_source_in_office_rooms_realistic_channel() -> None:
 
 def test_robust_reaches_the_source_on_the_realistic_world() -> None:
     """Regression guard on the realistic preset's world (office rooms, 3GPP InH, correlated
-    shadowing, radius rule) at v = 4 m/s, T_S = 1 s, T_max = 100 s (2.4× the oracle): with the
-    MAP planner and the wide priors of the first design it fails both episodes."""
+    shadowing, radius rule) at v = 4 m/s, T_S = 1 s, T_max = 90 s (2.15× the oracle; was
+    100 s before the committed-goal planner, which takes 80 and 67 s): with the MAP planner and
+    the wide priors of the first design it fails both episodes within 100 s."""
     spec = EpisodeSpec(plan=ROOMS, agent=RobustBayesAgent(), channel=INH, speed_mps=4.0,
-                       window_s=1.0, success="radius", t_max_s=100.0)  # fmt: skip
+                       window_s=1.0, success="radius", t_max_s=90.0)  # fmt: skip
     r = run_batch(spec, 2, seed=7, workers=1)
     assert r.success.all(), r.final_distance_m
 
