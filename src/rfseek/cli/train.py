@@ -44,8 +44,6 @@ def _default(name: str) -> Any:
     return TrainConfig.model_fields[name].get_default()
 
 
-
-
 @app.command("train")
 @o.episode_options(WORLD_OPTIONS)
 def train_command(

@@ -245,7 +245,10 @@ def _kind(
     nav: str, name: str, spec: ParameterSpec, source: str
 ) -> Literal["float", "int", "categorical"]:
     """How a parameter is drawn; an unknown or non-scalar parameter is refused, named."""
-    record_fields = {f.name: f for f in dataclasses.fields(AGENTS[nav]) if f.init}
+    record = AGENTS[nav]
+    if not dataclasses.is_dataclass(record):  # every built-in is a frozen record
+        raise _problem(source, name, f"{nav} declares no parameters")
+    record_fields = {f.name: f for f in dataclasses.fields(record) if f.init}
     if name not in _TABLE_KEYS and name not in record_fields:
         valid = sorted({*_TABLE_KEYS, *record_fields} - {"state_edges_dbm", "label"})
         close = difflib.get_close_matches(name, valid, n=1, cutoff=0.5)
@@ -253,7 +256,7 @@ def _kind(
         raise _problem(
             source, name, f"{nav} has no such parameter{hint} (valid: {', '.join(valid)})"
         )
-    default = getattr(AGENTS[nav], name, None)
+    default = getattr(record, name, None)
     if not isinstance(default, float | int | str | bool):
         raise _problem(source, name, f"{nav}.{name} is not a number or a name; it cannot be tuned")
     if spec.choices is not None:
