@@ -103,6 +103,20 @@ def test_errors_interrupts_exit_130_and_143(
     assert word in assert_one_line_error(run_main(["run", *BASE]), code=code)
 
 
+def test_errors_an_error_raised_while_unwinding_from_sigterm_exits_143(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # SIGTERM landing inside the thread pool's Condition.wait can surface as another error
+    # while the stack unwinds (seen: "RuntimeError: release unlocked lock" under load).
+    def stop(*args: object, **kwargs: object) -> None:
+        rfseek.cli._SIGNALS_SEEN.append(signal.SIGTERM)
+        raise RuntimeError("release unlocked lock")
+
+    monkeypatch.setattr(rfseek.cli.run, "run_batch", stop)
+    line = assert_one_line_error(run_main(["run", *BASE]), code=143)
+    assert "terminated (SIGTERM)" in line and "RuntimeError" not in line
+
+
 def test_errors_usage_errors_stay_exit_2() -> None:
     outcome = run_main(["run", "--no-such-option"])
     assert outcome.code == 2 and "No such option" in outcome.err

@@ -137,10 +137,16 @@ def main(argv: Sequence[str] | None = None) -> None:
     except Exception as exc:
         if debug:
             traceback.print_exc()
-        detail = _one_line(str(exc))
-        _error(f"{type(exc).__name__}: {detail} ({DEBUG_HINT})" if detail else
-               f"{type(exc).__name__} ({DEBUG_HINT})")  # fmt: skip
-        code = EXIT_RUNTIME
+        if _SIGNALS_SEEN:
+            # Raised while unwinding from a signal: an interrupt that lands inside a lock's
+            # wait (the thread pool's, CPython's Condition.wait) can surface as another error
+            # ("release unlocked lock"); the run was stopped, so say so and exit 130/143.
+            code = _interrupted(exc)
+        else:
+            detail = _one_line(str(exc))
+            _error(f"{type(exc).__name__}: {detail} ({DEBUG_HINT})" if detail else
+                   f"{type(exc).__name__} ({DEBUG_HINT})")  # fmt: skip
+            code = EXIT_RUNTIME
     finally:
         for number, old in previous:
             signal.signal(number, old)
