@@ -12,7 +12,7 @@ from rfseek.world import builtin_names
 from .cells import check_cells
 from .config_schema import MAX_CONFIG_BYTES, SweepConfig, validate_config
 
-__all__ = ["dumps_config", "load_config", "loads_config"]
+__all__ = ["dumps_config", "load_config", "loads_config", "read_toml"]
 
 
 def _anchor_map_path(data: dict[str, Any], base_dir: Path) -> None:
@@ -29,12 +29,10 @@ def _anchor_map_path(data: dict[str, Any], base_dir: Path) -> None:
         return  # left as written: loading the map reports the problem
 
 
-def loads_config(
-    text: str | bytes, *, source: str = "config", base_dir: Path | None = None
-) -> SweepConfig:
-    """A config from TOML text (or bytes, which must be UTF-8), checked down to each cell.
+def read_toml(text: str | bytes, *, source: str = "config") -> dict[str, Any]:
+    """TOML text (or bytes, which must be UTF-8) as a table; every problem one ``ConfigError``.
 
-    A relative map file path is taken relative to ``base_dir`` (default: the working folder).
+    The one reader of every config rfseek takes (sweeps, tunes): size limit, encoding, syntax.
     """
     if isinstance(text, bytes):
         if len(text) > MAX_CONFIG_BYTES:
@@ -47,11 +45,21 @@ def loads_config(
                 f"{text[exc.start : exc.start + 1]!r}); save the file as UTF-8"
             ) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise ConfigError(f"{source}: nested too deeply to be a sweep config") from None
+        raise ConfigError(f"{source}: nested too deeply to be a config") from None
+
+
+def loads_config(
+    text: str | bytes, *, source: str = "config", base_dir: Path | None = None
+) -> SweepConfig:
+    """A config from TOML text (or bytes, which must be UTF-8), checked down to each cell.
+
+    A relative map file path is taken relative to ``base_dir`` (default: the working folder).
+    """
+    data = read_toml(text, source=source)
     if base_dir is not None:
         _anchor_map_path(data, base_dir)
     config = validate_config(data, source=source)

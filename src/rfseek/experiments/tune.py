@@ -65,7 +65,6 @@ import difflib
 import io
 import math
 import time
-import tomllib
 import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -85,7 +84,7 @@ from rfseek.params import Record, Seed, bounded, describe_error
 from .cells import build_cells, check_cells
 from .claims import compare
 from .config import NavigatorConfig, SweepConfig, config_differences, validate_config
-from .config_schema import MAX_CONFIG_BYTES
+from .config_io import read_toml
 from .store import STORE_FILES, CellSummary, SweepStore, folder_lock
 from .sweep import run_cell, run_sweep, sigterm_as_interrupt
 
@@ -341,18 +340,7 @@ def _validate(data: dict[str, Any], source: str) -> TuneConfig:
 
 def loads_tune_config(text: str | bytes, *, source: str = "config") -> TuneConfig:
     """A tune config from TOML text; every problem one ``ConfigError`` line."""
-    if isinstance(text, bytes):
-        if len(text) > MAX_CONFIG_BYTES:
-            raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES} bytes; not a config")
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise ConfigError(f"{source}: not UTF-8 text (byte {exc.start})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
-    return _validate(data, source)
+    return _validate(read_toml(text, source=source), source)
 
 
 def load_tune_config(path: str | Path) -> TuneConfig:
