@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
-from rfseek.plots.compare import RATIO_TICKS
+from rfseek.plots.compare import RATIO_TICKS, legend_label
 from rfseek.plots.style import FONT_SIZE_PT, new_figure, style_axes
 
 if TYPE_CHECKING:
@@ -80,7 +80,7 @@ def robustness_figure(rows: Sequence[StudyCell], *, title: str | None = None) ->
                 ratio = np.array([by_sigma[g].cell.censored_median_ratio for g in xs])
                 ok = np.array([by_sigma[g].cell.summary.success_rate for g in xs])
                 color = WALL_COLORS.get(wall, "#7f8c8d")
-                label = f"{agent}, walls {wall}" if col == 0 else None
+                label = f"{legend_label(agent)}, walls {wall}" if col == 0 else None
                 ax.plot(xs, np.where(np.isfinite(ratio), ratio, np.nan), ls=ls, marker=marker,
                         color=color, ms=4, lw=1.1, label=label)  # fmt: skip
                 over = np.isinf(ratio)
