@@ -89,7 +89,7 @@ def test_core_install_doors_of_extras_name_them(
     assert done.returncode == 2, done.stdout + done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and extra in errors[0], done.stderr
-    assert "Traceback" not in done.stderr
+    assert "Traceback" not in done.stderr and not done.stdout.strip(), done.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
 
 

@@ -95,9 +95,10 @@ def tune_command(
     Example: rfseek tune configs/tune-calibration.toml --trials 30 --out out/tune
     """
     from rfseek.errors import ConfigError
-    from rfseek.experiments.tune import load_tune_config, run_tune
+    from rfseek.experiments.tune import load_tune_config, require_optuna, run_tune
 
     cfg = load_tune_config(config)
+    require_optuna()  # before the header: without the extra, one line and nothing else
     if confirm is not None and confirm < 1:
         raise ConfigError(f"--confirm must be >= 1 episodes, got {confirm}")
     console = Console()

@@ -102,6 +102,7 @@ __all__ = [
     "confirm_best",
     "load_tune_config",
     "loads_tune_config",
+    "require_optuna",
     "run_tune",
 ]
 
@@ -444,6 +445,11 @@ class TuneOutcome:
     trials: tuple[TrialRecord, ...]  # every trial, in order
     best: TrialRecord | None  # the complete trial of lowest value (first on ties)
     ran: int  # trials run (or continued) now
+
+
+def require_optuna() -> None:
+    """Refuse at once, in one line, when the ``[tune]`` extra (Optuna) is not installed."""
+    _optuna()
 
 
 def _optuna() -> Any:
