@@ -277,13 +277,13 @@ def step_rotors(
 
 
 @nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
-def rotate_and_power(
+def rotate_and_sum(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
     rot_re: npt.NDArray[np.float64],
     rot_im: npt.NDArray[np.float64],
-) -> float:
-    """Advance every phasor by its rotor and return |Σ phasors|² (the power gain |h|²)."""
+) -> tuple[float, float]:
+    """Advance every phasor by its rotor; return Σ phasors (re, im): the complex gain h."""
     sr = 0.0
     si = 0.0
     for m in range(re.shape[0]):
@@ -295,6 +295,18 @@ def rotate_and_power(
         im[m] = nb_
         sr += na
         si += nb_
+    return sr, si
+
+
+@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+def rotate_and_power(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+) -> float:
+    """Advance every phasor by its rotor and return |Σ phasors|² (the power gain |h|²)."""
+    sr, si = rotate_and_sum(re, im, rot_re, rot_im)
     return sr * sr + si * si
 
 

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .fading import anchor_phasors, phasor_power, rotate_and_power, step_rotors
+from .fading import anchor_phasors, phasor_power, rotate_and_power, rotate_and_sum, step_rotors
 from .pathloss import pathloss_db_from_d2
 from .shadowing import node_pair, renormalised_bilinear
 from .site import Site, cell_run, node_run, run_cap
@@ -212,17 +212,7 @@ def rotate_and_power_los(
 ) -> float:
     """``rotate_and_power``, or with ``diffuse`` the power of the diffuse waves alone (all but
     the LOS wave, the last) times K + 1: Rayleigh fading of unit mean where LOS is blocked."""
-    sr = 0.0
-    si = 0.0
-    for m in range(re.shape[0]):
-        a = re[m]
-        b = im[m]
-        na = a * rot_re[m] - b * rot_im[m]
-        nb_ = a * rot_im[m] + b * rot_re[m]
-        re[m] = na
-        im[m] = nb_
-        sr += na
-        si += nb_
+    sr, si = rotate_and_sum(re, im, rot_re, rot_im)
     if diffuse:
         m_last = re.shape[0] - 1
         sr -= re[m_last]
