@@ -24,7 +24,7 @@ measurements are broadcast). It never sees a source position, only what the UAVs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
@@ -91,6 +91,8 @@ class TeamEpochResult:
         found: (M,) True for the sources found so far (reached by some UAV by the success
             rule; the finding UAV reports it to the team).
         first: True for the random first epoch.
+        redraws: (K,) blocked headings re-drawn in this epoch per UAV, or None.
+        found_by: (M,) the UAV (0-based) that found each source, −1 while not found, or None.
     """
 
     time_s: float
@@ -103,6 +105,8 @@ class TeamEpochResult:
     samples_dbm: npt.NDArray[np.float64]
     found: npt.NDArray[np.bool_]
     first: bool
+    redraws: npt.NDArray[np.int64] | None = field(default=None)
+    found_by: npt.NDArray[np.int64] | None = field(default=None)
 
 
 class TeamNavigator(ABC):
