@@ -341,3 +341,49 @@ def validate_env_kwargs(**kwargs: Any) -> None:
         _EnvArgs.model_validate(kwargs)
     except ValidationError as exc:
         raise ConfigError("; ".join(describe_error(e, _EnvArgs) for e in exc.errors())) from None
+
+
+MAX_UAVS = 64  # a team's UAVs (issue 16): beyond a few dozen a floor is a swarm problem
+MAX_SOURCES = 32  # sources (victims) on one floor
+WALK_SPEED_MPS = (0.5, 1.4)  # a walking source's speed range [m/s]: slow to brisk walk
+
+
+class TeamConfig(Record):
+    """The team of a mission (docs/model.md §10): UAVs, sources, their motion, the readings.
+
+    The one declaration of ``--uavs``, ``--sources``, ``--source-motion``, ``--source-path``
+    and ``--readings`` (``rfseek run``, ``compare``, ``fly``); the defaults are the
+    single-UAV world (K = M = 1, still), which takes the single-UAV code path unchanged.
+    """
+
+    uavs: int = bounded("UAVs K", "", 1, MAX_UAVS, lo_open=False, default=1)
+    sources: int = bounded("sources M", "", 1, MAX_SOURCES, lo_open=False, default=1)
+    source_motion: Literal["still", "walk", "path"] = Field(
+        "still",
+        description="source motion: still, walk (random waypoints at 0.5–1.4 m/s) or path "
+        "(the first source follows --source-path)",
+    )
+    source_path: str | None = Field(
+        None, description="CSV file t_s,x_m,y_m: the first source's scripted track"
+    )
+    readings: Literal["per-source", "sum"] = Field(
+        "per-source",
+        description="readings: per-source (packets carry an ID, the default) or sum (of the "
+        "powers received)",
+    )
+
+    @property
+    def single(self) -> bool:
+        """True for the single-UAV world (one UAV, one still source)."""
+        return self.uavs == 1 and self.sources == 1 and self.source_motion == "still"
+
+
+def check_team(**kwargs: Any) -> TeamConfig:
+    """The team options, validated by ``TeamConfig`` (one line naming each flag's problem)."""
+    try:
+        return TeamConfig.model_validate(kwargs)
+    except ValidationError as exc:
+        names = {f: "--" + f.replace("_", "-") for f in TeamConfig.model_fields}
+        raise ConfigError(
+            "; ".join(describe_error(e, TeamConfig, names) for e in exc.errors())
+        ) from None

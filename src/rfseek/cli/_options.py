@@ -34,16 +34,23 @@ from rfseek.agents import agent_names
 from rfseek.errors import ConfigError
 from rfseek.experiments.config import RunConfig, validate_run
 from rfseek.experiments.presets import preset_names
+from rfseek.params import TeamConfig
 from rfseek.world import FloorPlan, builtin_names, load_map
 
 __all__ = [
     "EPISODE_OPTIONS",
+    "TEAM_FLAGS",
     "CellOpt",
     "MapArg",
     "OutOpt",
+    "ReadingsOpt",
     "SchemaOption",
+    "SourceMotionOpt",
     "SourceOpt",
+    "SourcePathOpt",
+    "SourcesOpt",
     "StartOpt",
+    "UavsOpt",
     "choice_option",
     "default_for",
     "episode_options",
@@ -278,6 +285,42 @@ else:
     PathlossOpt = choice_option("channel.pathloss")
     DomainOpt = choice_option("channel.domain")
     TraceGeneratorOpt = choice_option("channel.generator", choices=TRACE_GENERATORS)
+
+
+def _team_help(name: str, example: str) -> str:
+    """A team option's help: its ``TeamConfig`` rule, then an example."""
+    return f"{_rule(TeamConfig.model_fields[name])}. Example: {example}"
+
+
+def _team_choices(name: str) -> tuple[str, ...]:
+    return tuple(_plain(TeamConfig.model_fields[name].annotation)[2])
+
+
+TEAM_FLAGS = ("--uavs", "--sources", "--source-motion", "--source-path", "--readings")
+if TYPE_CHECKING:
+    SourceMotionOpt = Annotated[str, typer.Option("--source-motion")]
+    ReadingsOpt = Annotated[str, typer.Option("--readings")]
+else:
+    SourceMotionOpt = Annotated[
+        _literal(_team_choices("source_motion")),
+        typer.Option(
+            "--source-motion",
+            help=_team_help("source_motion", "--sources 2 --source-motion walk"),
+        ),
+    ]
+    ReadingsOpt = Annotated[
+        _literal(_team_choices("readings")),
+        typer.Option("--readings", help=_team_help("readings", "--sources 3 --readings sum")),
+    ]
+UavsOpt = Annotated[int, typer.Option("--uavs", help=_team_help("uavs", "--uavs 4"))]
+SourcesOpt = Annotated[int, typer.Option("--sources", help=_team_help("sources", "--sources 3"))]
+SourcePathOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--source-path",
+        help=_team_help("source_path", "--source-motion path --source-path walk.csv"),
+    ),
+]
 
 
 def help_for(path: str) -> str:

@@ -24,6 +24,7 @@ from rfseek.experiments.config import RunConfig, validate_run
 
 from . import _options as o
 from ._app import app
+from ._team import is_team, run_team_compare, team_config
 from .sweep import _Bar, _progress, _resume_hint
 
 __all__ = ["check_compare_options", "parse_list"]
@@ -130,8 +131,17 @@ def compare_command(
         bool, typer.Option("--resume", help="Continue a comparison: skip the stored cells.")
     ] = False,
     preset: o.PresetOpt = None,
+    uavs: o.UavsOpt = 1,
+    sources: o.SourcesOpt = 1,
+    source_motion: o.SourceMotionOpt = "still",
+    source_path: o.SourcePathOpt = None,
+    readings: o.ReadingsOpt = "per-source",
 ) -> None:
     """Compare navigators: time over the oracle's, success and metres flown; table and figure.
+
+    With --uavs/--sources/--source-motion (docs/model.md §10): every navigator as a team of
+    independent copies, missions against the team oracle; DIR holds team-compare.csv and .md
+    and every mission's row (no figure, no --resume).
 
     Example: rfseek compare --out runs/cmp --maps toy --agents bayes,gradient
     """
@@ -165,6 +175,10 @@ def compare_command(
         t_max_s=t_max_s, channel=channel,
         source_m=None if cfg.map.source_m is None else (cfg.map.source_m[0], cfg.map.source_m[1]),
     )  # fmt: skip
+    team = team_config(uavs, sources, source_motion, source_path, readings)
+    if is_team(team):
+        run_team_compare(config, team, out, resume=resume, workers=workers)
+        return
     check_compare_folder(out, config, resume=resume)  # before the first cell runs
     console = Console()
     with _progress(console) as progress:

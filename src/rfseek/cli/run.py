@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -26,6 +26,19 @@ from rfseek.outputs import atomic_write_text, check_outputs
 from . import _options as o
 from ._app import app
 from ._outputs import ForceOpt
+from ._team import (
+    is_team,
+    team_config,
+    team_spec,
+    team_summary,
+    team_table,
+    write_team_parameters,
+    write_team_rows,
+)
+
+if TYPE_CHECKING:
+    from rfseek.engine import EpisodeSpec
+    from rfseek.params import TeamConfig
 
 
 def write_rows(result: BatchResult, path: Path) -> None:
@@ -78,14 +91,28 @@ def run_command(
         int | None, typer.Option("--workers", help="Threads (default: all cores).")
     ] = None,
     force: ForceOpt = False,
+    uavs: o.UavsOpt = 1,
+    sources: o.SourcesOpt = 1,
+    source_motion: o.SourceMotionOpt = "still",
+    source_path: o.SourcePathOpt = None,
+    readings: o.ReadingsOpt = "per-source",
 ) -> None:
     """Run a batch of episodes and write one CSV row per episode.
 
+    With --uavs/--sources/--source-motion (docs/model.md §10): a batch of team missions, one
+    CSV row per mission (each source's found time, each UAV's metres, the team oracle).
+
     Example: rfseek run --map toy --agent bayes --episodes 100 --out runs.csv
+
+    Example: rfseek run --map office-120x75 --agent bayes --uavs 4 --sources 3 --out team.csv
     """
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}; or leave it out (all cores)")
     spec = cfg.build_spec()
+    team = team_config(uavs, sources, source_motion, source_path, readings)
+    if is_team(team):
+        _run_team(cfg, spec, team, out, workers, force)
+        return
     check_outputs([("--out", out), ("--out", run_sidecar(out))], force=force)
     episodes, seed, agent = cfg.episodes, cfg.seed, cfg.navigator.name
     speed_mps, window_s = cfg.speed_mps, cfg.window_s
@@ -109,4 +136,37 @@ def run_command(
         f"{episodes} episodes"
     )
     console.print(summary_table(summarize(result), title))
+    console.print(f"rows written to {out}, parameters to {run_sidecar(out)}")
+
+
+def _bar(console: Console) -> Progress:
+    return Progress(
+        "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+        TimeRemainingColumn(), console=console, transient=True,
+    )  # fmt: skip
+
+
+def _run_team(
+    cfg: RunConfig, spec: EpisodeSpec, team: TeamConfig, out: Path, workers: int | None,
+    force: bool,
+) -> None:  # fmt: skip
+    """``rfseek run`` with a team: missions instead of episodes (docs/model.md §10)."""
+    from rfseek.engine.team import run_team_batch
+
+    cell = team_spec(spec, team)  # every check before anything is written
+    check_outputs([("--out", out), ("--out", run_sidecar(out))], force=force)
+    console = Console()
+    with _bar(console) as bar:
+        task = bar.add_task(f"{cfg.navigator.name} team on {spec.plan.name}", total=cfg.episodes)
+        result = run_team_batch(
+            cell, cfg.episodes, cfg.seed, workers=workers, progress=lambda k: bar.advance(task, k)
+        )
+    write_team_rows(result, out)
+    write_team_parameters(cfg.model_dump(mode="json"), team, run_sidecar(out))
+    title = (
+        f"{cfg.navigator.name} × {team.uavs} UAVs · {team.sources} sources "
+        f"({team.source_motion}, {team.readings}) · {spec.plan.name} · v = {cfg.speed_mps:g} "
+        f"m/s · T_S = {cfg.window_s:g} s · {cfg.episodes} missions"
+    )
+    console.print(team_table(team_summary(result), title))
     console.print(f"rows written to {out}, parameters to {run_sidecar(out)}")

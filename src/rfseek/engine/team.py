@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from rfseek.agents.team_base import SOURCE_MOTIONS, TeamAgent, TeamEpochResult, TeamView
 from rfseek.errors import ConfigError, RunError
+from rfseek.params import MAX_SOURCES, MAX_UAVS, WALK_SPEED_MPS
 from rfseek.radio.sensing import Sensor, sense_window
 from rfseek.radio.site import Site
 from rfseek.world import FloorPlan, shortest_flight
@@ -69,9 +70,6 @@ __all__ = [
 ]
 
 READINGS = ("per-source", "sum")
-WALK_SPEED_MPS = (0.5, 1.4)  # walking speed range [m/s] (slow walk to brisk walk)
-MAX_UAVS = 64
-MAX_SOURCES = 32
 WORLD_STREAM = 0x7EA4  # spawn-key tail of the mission's world generator ("team")
 _ORACLE_TOL_S = 0.01  # the moving-source bound's resolution [s]
 

@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 
 from rfseek.agents.tabular import TABLE1_EDGES_DBM
 from rfseek.engine import EpisodeSpec, EpisodeTrace
+from rfseek.engine.team import TeamSpec, TeamTrace
 from rfseek.world import shortest_flight
 
 from .maps import draw_floorplan
@@ -196,13 +197,20 @@ def save_animation(
     Frames are evenly spaced in epochs, so a 3600 s flight gives as small a file as a short
     one; each frame is a reduced-size rendering of the flight figure up to that epoch.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
-
-    path = Path(out)
     epochs = trace.log.shape[0]
     marks = np.unique(np.linspace(1, epochs, num=min(max_frames, epochs)).round().astype(int))
     fig, show_upto = _flight_artists(spec, trace, success=success, width_in=9.0)
+    return _save_frames(fig, show_upto, marks, Path(out), fps)
+
+
+def _save_frames(
+    fig: Figure, show_upto: Callable[[int], None], marks: npt.NDArray[np.int64], path: Path,
+    fps: int,
+) -> Path:  # fmt: skip
+    """Render ``show_upto(k)`` for every k in ``marks`` and write the frames as GIF or MP4."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
     fig.set_dpi(60)
     canvas = FigureCanvasAgg(fig)
     frames = []
@@ -234,3 +242,145 @@ def save_animation(
             optimize=True,
         )  # fmt: skip
     return path
+
+
+# -- team missions (docs/model.md §10) ----------------------------------------------------------
+
+
+def _team_artists(
+    team: TeamSpec, trace: TeamTrace, *, success: bool, oracle_time_s: float, width_in: float
+) -> tuple[Figure, Callable[[int], None]]:
+    """The team figure built once; the returned function shows the mission up to epoch k.
+
+    Left: the floor plan with every UAV's track (one colour per UAV), every source (a star
+    where it is, its walked path dashed, a ring where it was found). Right: each UAV's
+    reading against time (the strongest source's per-source reading, or the sum).
+    """
+    import matplotlib as mpl
+
+    spec = team.episode
+    epochs = trace.rss_avg_dbm.shape[0]
+    k_uavs, m_src = trace.uav_m.shape[1], trace.source_m.shape[1]
+    fig = new_figure(width_in, 6.0)
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.35, 1.0))
+    ax_map = fig.add_subplot(grid[0, 0])
+    ax_rss = fig.add_subplot(grid[0, 1])
+    draw_floorplan(ax_map, spec.plan, None, legend="none", scale_bar=True, title="")
+    for artist in [a for a in ax_map.lines if a.get_label() == "source"]:
+        artist.remove()  # the plan's source: the team's sources are drawn below
+    colours = mpl.colormaps["tab10"]
+    tracks, uavs = [], []
+    for k in range(k_uavs):
+        (line,) = ax_map.plot([], [], color=colours(k % 10), linewidth=1.3, zorder=3,
+                              label=f"UAV {k + 1}")  # fmt: skip
+        (dot,) = ax_map.plot([], [], marker="o", color=colours(k % 10), markersize=5,
+                             linestyle="", zorder=5)  # fmt: skip
+        tracks.append(line)
+        uavs.append(dot)
+    walked, stars, rings = [], [], []
+    for j in range(m_src):
+        (w,) = ax_map.plot([], [], color="tab:red", linestyle="--", linewidth=0.9, zorder=2)
+        (star,) = ax_map.plot([], [], marker="*", color="tab:red", markersize=11,
+                              linestyle="", zorder=6)  # fmt: skip
+        (ring,) = ax_map.plot([], [], marker="o", markerfacecolor="none", color="tab:green",
+                              markersize=14, linestyle="", zorder=6)  # fmt: skip
+        ax_map.annotate(f"{j + 1}", trace.source_m[0, j], fontsize=FONT_SIZE_PT - 1,
+                        xytext=(4, 4), textcoords="offset points", color="tab:red")  # fmt: skip
+        walked.append(w)
+        stars.append(star)
+        rings.append(ring)
+    (star_key,) = ax_map.plot([], [], marker="*", color="tab:red", linestyle="",
+                              label="source (dashed: walked)")  # fmt: skip
+    (ring_key,) = ax_map.plot([], [], marker="o", markerfacecolor="none", color="tab:green",
+                              linestyle="", label="found")  # fmt: skip
+    ax_map.legend(handles=[*tracks, star_key, ring_key], loc="upper left",
+                  bbox_to_anchor=(0.0, -0.12), ncol=min(6, k_uavs + 2),
+                  fontsize=FONT_SIZE_PT - 1, framealpha=0.9)  # fmt: skip
+
+    times = trace.time_s[1:]
+    strongest = trace.rss_avg_dbm.max(axis=2)  # (E, K): per-source strongest, or the sum
+    readings = []
+    for k in range(k_uavs):
+        (r,) = ax_rss.plot([], [], color=colours(k % 10), linewidth=1.0, label=f"UAV {k + 1}")
+        readings.append(r)
+    for j, t in enumerate(trace.found_time_s):
+        if np.isfinite(t):
+            ax_rss.axvline(t, color="tab:green", linewidth=0.8, linestyle=":")
+            ax_rss.text(t, 1.0, f" {j + 1}", transform=ax_rss.get_xaxis_transform(),
+                        fontsize=FONT_SIZE_PT - 1, va="top", color="tab:green")  # fmt: skip
+    finite = strongest[np.isfinite(strongest)]
+    t_final = max(float(times[-1]) if times.size else 0.0, spec.window_s)
+    ax_rss.set_xlim(0.0, t_final)
+    if finite.size:
+        ax_rss.set_ylim(float(finite.min()) - 3.0, max(float(finite.max()) + 3.0, -35.0))
+    ax_rss.axhline(TABLE1_EDGES_DBM[0], color="tab:green", linewidth=0.8, alpha=0.6)
+    what = "strongest source" if team.readings == "per-source" else "summed power"
+    ax_rss.set_xlabel("mission time [s]")
+    ax_rss.set_ylabel(f"window average, {what} [dBm]")
+    ax_rss.set_title(f"each UAV's reading ({what}); dotted: a source found")
+    ax_rss.legend(loc="lower right", fontsize=FONT_SIZE_PT - 1, framealpha=0.9)
+    style_axes(ax_rss)
+
+    def show_upto(k: int) -> None:
+        k = max(1, min(k, epochs))
+        for i in range(k_uavs):
+            tracks[i].set_data(trace.uav_m[: k + 1, i, 0], trace.uav_m[: k + 1, i, 1])
+            uavs[i].set_data([trace.uav_m[k, i, 0]], [trace.uav_m[k, i, 1]])
+            readings[i].set_data(times[:k], strongest[:k, i])
+        for j in range(m_src):
+            walked[j].set_data(trace.source_m[: k + 1, j, 0], trace.source_m[: k + 1, j, 1])
+            stars[j].set_data([trace.source_m[k, j, 0]], [trace.source_m[k, j, 1]])
+            t_found = trace.found_time_s[j]
+            if np.isfinite(t_found) and t_found <= trace.time_s[k] + 1e-9:
+                e = int(np.searchsorted(trace.time_s, t_found - 1e-9))
+                rings[j].set_data([trace.source_m[e, j, 0]], [trace.source_m[e, j, 1]])
+            else:
+                rings[j].set_data([], [])
+        found = int(np.sum(trace.found_time_s <= trace.time_s[k] + 1e-9))
+        if k == epochs:
+            verdict = "every source found" if success else "truncated at T_max"
+        else:
+            verdict = "searching"
+        ax_map.set_title(
+            f"{team.label} × {k_uavs} UAVs, {m_src} sources ({team.motion}) on "
+            f"{spec.plan.name}\n{verdict}: {found}/{m_src} found, t = {trace.time_s[k]:.0f} s "
+            f"(team oracle {oracle_time_s:.0f} s)"
+        )
+
+    return fig, show_upto
+
+
+def save_team_flight(
+    team: TeamSpec,
+    trace: TeamTrace,
+    out: str | os.PathLike[str],
+    *,
+    success: bool,
+    oracle_time_s: float,
+    pdf: bool = False,
+) -> list[Path]:
+    """Draw a team mission (every UAV track and every source) and save it as PNG (and PDF)."""
+    fig, show_upto = _team_artists(
+        team, trace, success=success, oracle_time_s=oracle_time_s, width_in=13.0
+    )
+    show_upto(trace.rss_avg_dbm.shape[0])
+    return save_figure(fig, out, pdf=pdf)
+
+
+def save_team_animation(
+    team: TeamSpec,
+    trace: TeamTrace,
+    out: str | os.PathLike[str],
+    *,
+    success: bool,
+    oracle_time_s: float,
+    max_frames: int = 60,
+    fps: int = 8,
+) -> Path:
+    """Play a team mission as a GIF or MP4, at most ``max_frames`` frames (as a flight)."""
+    epochs = trace.rss_avg_dbm.shape[0]
+    marks = np.unique(np.linspace(1, epochs, num=min(max_frames, epochs)).round().astype(int))
+    fig, show_upto = _team_artists(
+        team, trace, success=success, oracle_time_s=oracle_time_s, width_in=9.0
+    )
+    return _save_frames(fig, show_upto, marks, Path(out), fps)

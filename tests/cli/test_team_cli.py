@@ -1,0 +1,117 @@
+"""The team doors of ``rfseek run``, ``fly`` and ``compare`` (docs/model.md §10)."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from ._main_runner import assert_one_line_error, run_main
+
+BASE = ["--map", "toy", "--agent", "gradient", "--t-max-s", "200", "--workers", "1"]
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_team_run_writes_one_row_per_mission(tmp_path: Path) -> None:
+    out = tmp_path / "team.csv"
+    outcome = run_main(["run", *BASE, "--episodes", "3", "--uavs", "3", "--sources", "2",
+                        "--out", str(out)])  # fmt: skip
+    assert outcome.code == 0, outcome.text
+    rows = _rows(out)
+    assert [r["mission"] for r in rows] == ["0", "1", "2"]
+    assert {"source1_found_s", "source2_found_s", "uav3_metres_flown", "oracle_time_s"} <= set(
+        rows[0]
+    )
+    assert (tmp_path / "team.csv.json").is_file()
+    assert "every source found" in outcome.out
+
+
+def test_team_run_is_the_single_run_for_one_uav_and_one_source(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert run_main(["run", *BASE, "--episodes", "2", "--out", str(a)]).code == 0
+    team = run_main(["run", *BASE, "--episodes", "2", "--uavs", "1", "--sources", "1",
+                     "--source-motion", "still", "--out", str(b)])  # fmt: skip
+    assert team.code == 0
+    assert a.read_bytes() == b.read_bytes()  # the single-UAV code path, unchanged
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--uavs", "0"], "--uavs"),
+        (["--sources", "0"], "--sources"),
+        (["--uavs", "65"], "--uavs"),
+        (["--source-motion", "path"], "--source-path"),
+        (["--sources", "2", "--source-motion", "walk", "--source-path", "x.csv"], "x.csv"),
+        (["--source-motion", "run"], "--source-motion"),
+        (["--readings", "max"], "--readings"),
+    ],
+)
+def test_team_run_refuses_bad_input_in_one_line(
+    tmp_path: Path, extra: list[str], match: str
+) -> None:
+    out = tmp_path / "x.csv"
+    outcome = run_main(["run", *BASE, *extra, "--out", str(out)])
+    line = assert_one_line_error(outcome)
+    assert match in line
+    assert not out.exists() and not (tmp_path / "x.csv.json").exists()
+
+
+def test_team_run_refuses_a_path_through_a_wall(tmp_path: Path) -> None:
+    path = tmp_path / "walk.csv"
+    path.write_text("t_s,x_m,y_m\n0,2,2\n10,17.75,10.25\n")
+    out = tmp_path / "x.csv"
+    outcome = run_main(["run", *BASE, "--source-motion", "path", "--source-path", str(path),
+                        "--out", str(out)])  # fmt: skip
+    assert "wall" in assert_one_line_error(outcome)
+    assert not out.exists()
+
+
+def test_team_run_flies_a_scripted_source(tmp_path: Path) -> None:
+    path = tmp_path / "walk.csv"
+    path.write_text("t_s,x_m,y_m\n0,17.75,10.25\n30,17.75,4.25\n")
+    out = tmp_path / "team.csv"
+    outcome = run_main(["run", *BASE, "--episodes", "2", "--uavs", "2", "--source-motion",
+                        "path", "--source-path", str(path), "--out", str(out)])  # fmt: skip
+    assert outcome.code == 0, outcome.text
+    assert len(_rows(out)) == 2
+
+
+def test_team_fly_draws_the_mission_and_logs_every_uav(tmp_path: Path) -> None:
+    png, gif, log = tmp_path / "team.png", tmp_path / "team.gif", tmp_path / "team.csv"
+    outcome = run_main(["fly", "--map", "toy", "--agent", "gradient", "--t-max-s", "120",
+                        "--uavs", "2", "--sources", "2", "--source-motion", "walk",
+                        "--out", str(png), "--animate", str(gif), "--log", str(log)])  # fmt: skip
+    assert outcome.code == 0, outcome.text
+    assert png.stat().st_size > 10_000 and gif.stat().st_size > 10_000
+    rows = _rows(log)
+    assert {r["uav"] for r in rows} == {"1", "2"}
+    assert {"rss1_dbm", "rss2_dbm", "source2_x_m"} <= set(rows[0])
+
+
+def test_team_fly_refuses_bad_input_before_writing(tmp_path: Path) -> None:
+    png = tmp_path / "team.png"
+    outcome = run_main(["fly", "--map", "toy", "--uavs", "2", "--sources", "0", "--out", str(png)])
+    assert "--sources" in assert_one_line_error(outcome)
+    assert not png.exists()
+
+
+def test_team_compare_writes_a_table_per_cell(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    outcome = run_main(["compare", "--out", str(out), "--maps", "toy", "--agents",
+                        "gradient,random-walk", "--speeds-mps", "1", "--windows-s", "1",
+                        "--episodes", "2", "--t-max-s", "200", "--uavs", "2", "--sources",
+                        "2", "--workers", "1"])  # fmt: skip
+    assert outcome.code == 0, outcome.text
+    rows = _rows(out / "team-compare.csv")
+    assert [r["navigator"] for r in rows] == ["gradient", "random-walk"]
+    assert (out / "missions" / "0-toy" / "gradient-v1-w1.csv").is_file()
+    assert "| toy | gradient |" in (out / "team-compare.md").read_text()
+    again = run_main(["compare", "--out", str(out), "--maps", "toy", "--agents", "gradient",
+                      "--uavs", "2", "--resume"])  # fmt: skip
+    assert "--resume" in assert_one_line_error(again)
