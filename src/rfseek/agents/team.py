@@ -38,7 +38,7 @@ from .team_base import TeamEpochResult, TeamNavigator, TeamView
 if TYPE_CHECKING:
     from .view import NavigatorView
 
-__all__ = ["IndependentTeam", "pick_reading"]
+__all__ = ["FollowedReading", "IndependentTeam", "pick_reading"]
 
 
 def pick_reading(result: TeamEpochResult, k: int) -> int:
@@ -80,7 +80,7 @@ def _found_now(
     return bool(mine.any() if source is None else mine[source])
 
 
-class _Follow:
+class FollowedReading:
     """Which reading each copy follows (per-source readings) and when it turns to another."""
 
     def __init__(self, view: TeamView) -> None:
@@ -121,7 +121,7 @@ class _TabularCopies(TeamNavigator):
         self.alpha = agent.alpha_by_state
         self.state = np.zeros(k, dtype=np.int64)
         self.mean = np.zeros(k)
-        self.follow = _Follow(view)
+        self.follow = FollowedReading(view)
         self.rows = np.zeros(k, dtype=np.int64)
 
     def _row(self, s: int) -> int:
@@ -171,7 +171,7 @@ class _PythonCopies(TeamNavigator):
         self.views: tuple[NavigatorView, ...] = view.uavs
         self.edges = TabularAgent().edges  # the state Python navigators see (EpisodeSpec's)
         self.mean = np.zeros(len(self.navs))
-        self.follow = _Follow(view)
+        self.follow = FollowedReading(view)
 
     def choose(self, rng: np.random.Generator) -> npt.NDArray[np.int64]:
         return np.array([int(nav.choose(rng)) for nav in self.navs], dtype=np.int64)

@@ -57,6 +57,7 @@ from .spec import EpisodeSpec
 __all__ = [
     "READINGS",
     "WALK_SPEED_MPS",
+    "Mission",
     "MissionWorld",
     "TeamBatchResult",
     "TeamOutcome",
@@ -428,143 +429,198 @@ class TeamTrace:
     belief: list[npt.NDArray[np.float64]] | None = None
 
 
-def run_mission(
-    team: TeamSpec, seed: int, index: int = 0, *, stream: Sequence[int] = (),
-    trace: bool = False,
-) -> tuple[TeamOutcome, TeamTrace | None]:  # fmt: skip
-    """Mission ``index`` of the cell under root ``seed``; with ``trace``, its full log too."""
-    ep = team.episode
-    rng = episode_rng(seed, index, stream)
-    world = team.draw_world(world_rng(seed, index, stream))
-    k_uavs, m_src = team.n_uavs, team.n_sources
-    specs = [team.source_spec(tr.at(0.0)) for tr in world.tracks]
-    tables, sites = [], []
-    for spec in specs:  # each source's own fading, then its own shadowing
-        table, site = spec.draw_channel(rng)
-        tables.append(table)
-        sites.append(site)
-    base = ep.kernel_params()
-    params = [
-        [
-            base._replace(
-                start_x_m=sx, start_y_m=sy, source_x_m=tr.at(0.0)[0], source_y_m=tr.at(0.0)[1],
-                p_tx_dbm=world.p_tx_dbm[j], pathloss_lines=specs[j].site.lines,
-            )
-            for j, tr in enumerate(world.tracks)
-        ]
-        for sx, sy in world.starts_m
-    ]  # fmt: skip
-    nav = team.team_agent.team_navigator(team.view, rng)
-    n = ep.n_samples
-    scratch = [np.empty((4, t.shape[1])) for t in tables]
-    moving = [tr.moving for tr in world.tracks]
-    site_cells: list[tuple[int, int] | None] = [None] * m_src
-    per_source = team.readings == "per-source"
-    floor = -math.inf if ep.channel.sensitivity_dbm is None else float(ep.channel.sensitivity_dbm)
-    linear = ep.channel.average == "linear"
-    edges = base.state_edges_dbm
+class Mission:
+    """One mission, stepped epoch by epoch (the mission loop's state; docs/model.md §10.5).
 
-    x = np.array([s[0] for s in world.starts_m])
-    y = np.array([s[1] for s in world.starts_m])
-    means = np.zeros((k_uavs, m_src))
-    found_time = np.full(m_src, np.nan)
-    found_by = np.full(m_src, -1, dtype=np.int64)
-    metres = np.zeros(k_uavs)
-    redraws = np.zeros(k_uavs, dtype=np.int64)
-    log_t: list[float] = [0.0]
-    log_uav: list[npt.NDArray[np.float64]] = [np.stack([x, y], axis=1)]
-    log_src: list[npt.NDArray[np.float64]] = [np.array(world.sources_m)]
-    log_rss: list[npt.NDArray[np.float64]] = []
-    log_samples: list[npt.NDArray[np.float64]] = []
+    ``Mission(team, seed, index)`` draws the mission's world and channel; ``fly(headings)``
+    flies one epoch of every UAV (``None`` for the random first epoch) and returns what the
+    team observes. ``run_mission`` and the PettingZoo environment both step through it.
+    """
 
-    t = 0.0
-    epochs = 0
-    headings = np.zeros(k_uavs, dtype=np.int64)
-    while True:
-        first = epochs == 0
-        if first:
-            headings = np.array([int(rng.integers(0, N_HEADINGS)) for _ in range(k_uavs)])
-        for j in range(m_src):  # the sources where they are at the epoch's start
-            if not moving[j]:
+    def __init__(
+        self, team: TeamSpec, seed: int, index: int = 0, *, stream: Sequence[int] = (),
+        trace: bool = False,
+    ) -> None:  # fmt: skip
+        ep = team.episode
+        self.team = team
+        self.rng = episode_rng(seed, index, stream)
+        self.world = world = team.draw_world(world_rng(seed, index, stream))
+        k_uavs, m_src = team.n_uavs, team.n_sources
+        specs = [team.source_spec(tr.at(0.0)) for tr in world.tracks]
+        self.tables: list[npt.NDArray[np.float64]] = []
+        self.sites: list[Site | None] = []
+        for spec in specs:  # each source's own fading, then its own shadowing
+            table, site = spec.draw_channel(self.rng)
+            self.tables.append(table)
+            self.sites.append(site)
+        base = ep.kernel_params()
+        self.params = [
+            [
+                base._replace(
+                    start_x_m=sx, start_y_m=sy, source_x_m=tr.at(0.0)[0],
+                    source_y_m=tr.at(0.0)[1], p_tx_dbm=world.p_tx_dbm[j],
+                    pathloss_lines=specs[j].site.lines,
+                )
+                for j, tr in enumerate(world.tracks)
+            ]
+            for sx, sy in world.starts_m
+        ]  # fmt: skip
+        self.scratch = [np.empty((4, t.shape[1])) for t in self.tables]
+        self.moving = [tr.moving for tr in world.tracks]
+        self.site_cells: list[tuple[int, int] | None] = [None] * m_src
+        self.per_source = team.readings == "per-source"
+        sens = ep.channel.sensitivity_dbm
+        self.floor_dbm = -math.inf if sens is None else float(sens)
+        self.linear = ep.channel.average == "linear"
+        self.edges = base.state_edges_dbm
+        self.x = np.array([s[0] for s in world.starts_m])
+        self.y = np.array([s[1] for s in world.starts_m])
+        self.means = np.zeros((k_uavs, m_src))
+        self.found_time = np.full(m_src, np.nan)
+        self.found_by = np.full(m_src, -1, dtype=np.int64)
+        self.metres = np.zeros(k_uavs)
+        self.redraws = np.zeros(k_uavs, dtype=np.int64)
+        self.t = 0.0
+        self.epochs = 0
+        self.done = False  # every source found
+        self.truncated = False
+        self._trace = trace
+        self.log_t: list[float] = [0.0]
+        self.log_uav: list[npt.NDArray[np.float64]] = [np.stack([self.x, self.y], axis=1)]
+        self.log_src: list[npt.NDArray[np.float64]] = [np.array(world.sources_m)]
+        self.log_rss: list[npt.NDArray[np.float64]] = []
+        self.log_samples: list[npt.NDArray[np.float64]] = []
+
+    @property
+    def ended(self) -> bool:
+        """True once every source is found or the clock reached T_max."""
+        return self.done or self.truncated
+
+    def _move_sources(self) -> None:
+        """The sources where they are at the epoch's start (and their site's cell fields)."""
+        ep = self.team.episode
+        for j, tr in enumerate(self.world.tracks):
+            if not self.moving[j]:
                 continue
-            sx, sy = world.tracks[j].at(t)
-            for k in range(k_uavs):
-                params[k][j] = params[k][j]._replace(source_x_m=sx, source_y_m=sy)
-            site = sites[j]
+            sx, sy = tr.at(self.t)
+            for row in self.params:
+                row[j] = row[j]._replace(source_x_m=sx, source_y_m=sy)
+            site = self.sites[j]
             if site is not None and site.loss_db.shape[0] > 0:
                 cell = (math.floor(sy / ep.plan.cell_m), math.floor(sx / ep.plan.cell_m))
-                if cell != site_cells[j]:
-                    site_cells[j] = cell
-                    sites[j] = _cell_site(team, site, cell)
+                if cell != self.site_cells[j]:
+                    self.site_cells[j] = cell
+                    self.sites[j] = _cell_site(self.team, site, cell)
+
+    def fly(self, headings: npt.NDArray[np.int64] | None) -> TeamEpochResult:
+        """Every UAV flies one epoch on its heading (None: the random first epoch)."""
+        if self.ended:
+            raise RunError("the mission has ended: start a new one")
+        ep, rng = self.team.episode, self.rng
+        k_uavs, m_src = self.team.n_uavs, self.team.n_sources
+        first = self.epochs == 0
+        if headings is None:
+            if not first:
+                raise RunError("only the first epoch flies random headings")
+            headings = np.array([int(rng.integers(0, N_HEADINGS)) for _ in range(k_uavs)])
+        headings = np.asarray(headings, dtype=np.int64)
+        if headings.shape != (k_uavs,) or np.any((headings < 0) | (headings >= N_HEADINGS)):
+            raise RunError(
+                f"team navigator {self.team.label!r} chose headings {headings.tolist()}: it "
+                f"must return {k_uavs} headings in 0..7"
+            )
+        self._move_sources()
+        n = ep.n_samples
         samples = np.full((k_uavs, m_src, n), np.nan)
         flown_heading = np.zeros(k_uavs, dtype=np.int64)
         flown = np.zeros(k_uavs)
         reached = np.zeros((k_uavs, m_src), dtype=np.bool_)
         epoch_redraws = np.zeros(k_uavs, dtype=np.int64)
+        tables, sites, scratch, means = self.tables, self.sites, self.scratch, self.means
         for k in range(k_uavs):
+            p = self.params[k]
+            x, y = float(self.x[k]), float(self.y[k])
             e = Epoch._make(
-                step(params[k][0], tables[0], sites[0], rng, scratch[0], float(x[k]),
-                     float(y[k]), t, float(means[k, 0]), int(headings[k]), samples[k, 0])
+                step(p[0], tables[0], sites[0], rng, scratch[0], x, y, self.t,
+                     float(means[k, 0]), int(headings[k]), samples[k, 0])
             )  # fmt: skip
             means[k, 0] = e.rss_avg_dbm
             reached[k, 0] = e.terminated
             for j in range(1, m_src):
                 mean, d2 = sense_source(
-                    params[k][j], tables[j], sites[j], rng, scratch[j], float(x[k]),
-                    float(y[k]), t, e.heading_flown, e.flown_m, samples[k, j],
+                    p[j], tables[j], sites[j], rng, scratch[j], x, y, self.t,
+                    e.heading_flown, e.flown_m, samples[k, j],
                 )  # fmt: skip
                 means[k, j] = mean
-                reached[k, j] = reached_source(params[k][j], rss_state_of(mean, edges), d2)
-            x[k], y[k] = e.x_m, e.y_m
+                reached[k, j] = reached_source(p[j], rss_state_of(mean, self.edges), d2)
+            self.x[k], self.y[k] = e.x_m, e.y_m
             flown_heading[k], flown[k] = e.heading_flown, e.flown_m
             epoch_redraws[k] = e.redraws
-            redraws[k] += e.redraws
-            metres[k] += e.flown_m
-        t += ep.window_s
-        epochs += 1
+            self.redraws[k] += e.redraws
+            self.metres[k] += e.flown_m
+        self.t += ep.window_s
+        self.epochs += 1
         for j in range(m_src):
-            if found_by[j] < 0 and reached[:, j].any():
-                found_by[j] = int(np.argmax(reached[:, j]))
-                found_time[j] = t
-        if per_source:
+            if self.found_by[j] < 0 and reached[:, j].any():
+                self.found_by[j] = int(np.argmax(reached[:, j]))
+                self.found_time[j] = self.t
+        if self.per_source:
             rss, window = means.copy(), samples
         else:
             rss = np.empty((k_uavs, 1))
             window = np.empty((k_uavs, 1, n))
             for k in range(k_uavs):
-                rss[k, 0], window[k, 0] = sum_readings(samples[k], linear, floor)
-        done = bool((found_by >= 0).all())
-        truncated = (not done) and t >= ep.t_max_s - TIME_EPS_S
-        result = TeamEpochResult(
-            time_s=t, x_m=x.copy(), y_m=y.copy(), heading_chosen=headings.copy(),
+                rss[k, 0], window[k, 0] = sum_readings(samples[k], self.linear, self.floor_dbm)
+        self.done = bool((self.found_by >= 0).all())
+        self.truncated = (not self.done) and self.t >= ep.t_max_s - TIME_EPS_S
+        if self._trace:
+            self.log_t.append(self.t)
+            self.log_uav.append(np.stack([self.x, self.y], axis=1))
+            self.log_src.append(np.array([tr.at(self.t) for tr in self.world.tracks]))
+            self.log_rss.append(rss)
+            self.log_samples.append(window)
+        return TeamEpochResult(
+            time_s=self.t, x_m=self.x.copy(), y_m=self.y.copy(), heading_chosen=headings.copy(),
             heading_flown=flown_heading, flown_m=flown, rss_avg_dbm=rss, samples_dbm=window,
-            found=found_by >= 0, first=first, redraws=epoch_redraws, found_by=found_by.copy(),
+            found=self.found_by >= 0, first=first, redraws=epoch_redraws,
+            found_by=self.found_by.copy(),
         )  # fmt: skip
-        if trace:
-            log_t.append(t)
-            log_uav.append(np.stack([x, y], axis=1))
-            log_src.append(np.array([tr.at(t) for tr in world.tracks]))
-            log_rss.append(rss)
-            log_samples.append(window)
-        nav.observe(result, rng)
-        if done or truncated:
+
+    def outcome(self) -> TeamOutcome:
+        """The mission's outcome so far (with its team oracle)."""
+        return TeamOutcome(
+            self.t, self.done, self.epochs, self.found_time.copy(), self.found_by.copy(),
+            self.metres.copy(), self.redraws.copy(), self.team.oracle_time_s(self.world),
+            self.world,
+        )  # fmt: skip
+
+    def trace(self, belief: list[npt.NDArray[np.float64]] | None = None) -> TeamTrace:
+        """The logged mission (needs ``trace=True``)."""
+        if not self._trace:
+            raise RunError("this mission was not logged: create it with trace=True")
+        return TeamTrace(
+            time_s=np.array(self.log_t), uav_m=np.array(self.log_uav),
+            source_m=np.array(self.log_src), rss_avg_dbm=np.array(self.log_rss),
+            samples_dbm=np.array(self.log_samples), found_time_s=self.found_time.copy(),
+            belief=belief,
+        )  # fmt: skip
+
+
+def run_mission(
+    team: TeamSpec, seed: int, index: int = 0, *, stream: Sequence[int] = (),
+    trace: bool = False,
+) -> tuple[TeamOutcome, TeamTrace | None]:  # fmt: skip
+    """Mission ``index`` of the cell under root ``seed``; with ``trace``, its full log too."""
+    mission = Mission(team, seed, index, stream=stream, trace=trace)
+    nav = team.team_agent.team_navigator(team.view, mission.rng)
+    result = mission.fly(None)
+    while True:
+        nav.observe(result, mission.rng)
+        if mission.ended:
             break
-        headings = np.asarray(nav.choose(rng), dtype=np.int64)
-        if headings.shape != (k_uavs,) or np.any((headings < 0) | (headings >= N_HEADINGS)):
-            raise RunError(
-                f"team navigator {team.label!r} chose headings {headings.tolist()}: it must "
-                f"return {k_uavs} headings in 0..7"
-            )
-    oracle = team.oracle_time_s(world)
-    outcome = TeamOutcome(t, done, epochs, found_time, found_by, metres, redraws, oracle, world)
-    if not trace:
-        return outcome, None
-    tr = TeamTrace(
-        time_s=np.array(log_t), uav_m=np.array(log_uav), source_m=np.array(log_src),
-        rss_avg_dbm=np.array(log_rss), samples_dbm=np.array(log_samples),
-        found_time_s=found_time, belief=nav.belief(),
-    )  # fmt: skip
-    return outcome, tr
+        result = mission.fly(np.asarray(nav.choose(mission.rng), dtype=np.int64))
+    outcome = mission.outcome()
+    return outcome, (mission.trace(nav.belief()) if trace else None)
 
 
 def rss_state_of(mean_dbm: float, edges: npt.NDArray[np.float64]) -> int:
