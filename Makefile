@@ -19,7 +19,7 @@ $(VENV)/.run-installed: pyproject.toml | $(BIN)/python
 
 $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet '$(TORCH)'
-	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt,docs,tune,data]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt,docs,tune,data,team]'
 	$(BIN)/python -m pip install --quiet --no-deps -e examples/my_navigator
 	touch $@ $(VENV)/.run-installed
 
