@@ -7,13 +7,13 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
-from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
+from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from rfseek.engine import EpisodeSpec  # noqa: E402
-from rfseek.engine.team import Mission, TeamSpec  # noqa: E402
-from rfseek.envs.team import parallel_env  # noqa: E402
-from rfseek.errors import ConfigError  # noqa: E402
-from rfseek.world import builtin_map  # noqa: E402
+from rfseek.engine import EpisodeSpec
+from rfseek.engine.team import Mission, TeamSpec
+from rfseek.envs.team import parallel_env
+from rfseek.errors import ConfigError
+from rfseek.world import builtin_map
 
 KW = {"plan": "toy", "t_max_s": 120.0, "uavs": 3, "sources": 2}
 
@@ -39,6 +39,8 @@ def test_team_env_flies_the_engine_missions() -> None:
         obs, rewards, terms, truncs, infos = env.step(
             {a: int(h) for a, h in zip(env.agents, headings, strict=True)}
         )
+        for agent, box in obs.items():
+            assert box[1] == np.float32(rewards[agent])  # the box carries the agent's reward
         result = mission.fly(headings)
         np.testing.assert_array_equal([infos[f"uav_{k}"]["x_m"] for k in range(3)], result.x_m)
         np.testing.assert_array_equal(infos["uav_0"]["found"], result.found)
