@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -10,7 +10,7 @@ import pytest
 
 from rfseek.agents import BayesAgent, NavigatorView
 from rfseek.agents.base import EpochResult, Navigator
-from rfseek.agents.bayes import fade_stats_db, heading_moves, hypothesis_grid
+from rfseek.agents.bayes import BayesNavigator, fade_stats_db, heading_moves, hypothesis_grid
 from rfseek.agents.bayes_team import (
     TEAM_AGENTS,
     BayesTeamAgent,
@@ -23,8 +23,9 @@ from rfseek.agents.bayes_team import (
 )
 from rfseek.agents.team_base import TeamAgent, TeamEpochResult, TeamView
 from rfseek.agents.view import WallGrid
-from rfseek.engine import EpisodeSpec, run_batch
+from rfseek.engine import EpisodeSpec, run_one
 from rfseek.errors import ConfigError
+from rfseek.radio import Channel
 from rfseek.world import builtin_map
 
 TOY = builtin_map("toy")  # 20 m × 12 m, 0.5 m cells
@@ -174,6 +175,15 @@ def test_bayes_team_refuses_summed_readings_of_several_sources() -> None:
     )
 
 
+def test_bayes_team_refuses_uavs_with_different_channel_models() -> None:
+    view = _nav_view()
+    other = EpisodeSpec(plan=TOY, agent=BayesAgent(), channel=Channel(p_tx_dbm=5.0)).navigator_view
+    team = TeamView(uavs=(view, other), n_sources=1, per_source=True, source_motion="still",
+                    walk_speed_mps=None)  # fmt: skip
+    with pytest.raises(ConfigError, match="same floor plan and channel model"):
+        BayesTeamAgent().team_navigator(team, np.random.default_rng(0))
+
+
 # -- the shared filter --------------------------------------------------------------------
 
 
@@ -216,11 +226,13 @@ def test_each_source_posterior_follows_its_own_readings() -> None:
 # -- one UAV, one still source: bayes to the last bit --------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(eq=False)
 class _SoloTeam:
-    """A one-UAV ``bayes-team`` as a single-UAV Python agent (to fly it in today's engine)."""
+    """A one-UAV ``bayes-team`` as a single-UAV Python agent (to fly it in today's engine);
+    it keeps the team navigators it makes."""
 
     inner: BayesTeamAgent
+    made: list[BayesTeamNavigator] = field(default_factory=list)
 
     @property
     def label(self) -> str:
@@ -229,7 +241,24 @@ class _SoloTeam:
     def navigator(self, view: NavigatorView, rng: np.random.Generator) -> Navigator:
         team = TeamView(uavs=(view,), n_sources=1, per_source=True, source_motion="still",
                         walk_speed_mps=None)  # fmt: skip
-        return _SoloNavigator(self.inner.team_navigator(team, rng))
+        self.made.append(self.inner.team_navigator(team, rng))
+        return _SoloNavigator(self.made[-1])
+
+
+@dataclass(eq=False)
+class _CaptureBayes:
+    """``bayes``, keeping the navigators it makes."""
+
+    inner: BayesAgent
+    made: list[BayesNavigator] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        return "bayes"
+
+    def navigator(self, view: NavigatorView, rng: np.random.Generator) -> Navigator:
+        self.made.append(self.inner.navigator(view, rng))
+        return self.made[-1]
 
 
 class _SoloNavigator(Navigator):
@@ -258,13 +287,19 @@ class _SoloNavigator(Navigator):
         )
 
 
-def test_one_uav_flies_exactly_as_bayes() -> None:
-    common = {"plan": TOY, "speed_mps": 1.0, "window_s": 1.0, "t_max_s": 200.0}
-    ref = run_batch(EpisodeSpec(agent=BayesAgent(), **common), 8, seed=4)  # type: ignore[arg-type]
-    got = run_batch(EpisodeSpec(agent=_SoloTeam(BayesTeamAgent()), **common), 8, seed=4)  # type: ignore[arg-type]
-    for name in ("time_s", "success", "epochs", "metres_flown", "final_distance_m"):
-        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))
-    assert ref.success.mean() >= 0.75
+@pytest.mark.parametrize("plan", [TOY, OFFICE], ids=["toy", "office"])
+def test_one_uav_flies_exactly_as_bayes(plan: object) -> None:
+    common = {"plan": plan, "speed_mps": 1.0, "window_s": 1.0, "t_max_s": 60.0}
+    for seed in range(3):
+        bayes, team = _CaptureBayes(BayesAgent()), _SoloTeam(BayesTeamAgent())
+        _, ref = run_one(EpisodeSpec(agent=bayes, **common), seed)  # type: ignore[arg-type]
+        _, got = run_one(EpisodeSpec(agent=team, **common), seed)  # type: ignore[arg-type]
+        for name in ("heading_chosen", "x_m", "y_m", "rss_avg_dbm"):
+            np.testing.assert_array_equal(got.column(name), ref.column(name))
+        # The same posterior to the last bit, not only the same flight.
+        np.testing.assert_array_equal(
+            team.made[0].filters[0].posterior(), bayes.made[0].posterior()
+        )
 
 
 # -- targets and assignment ---------------------------------------------------------------

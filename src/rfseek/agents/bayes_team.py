@@ -349,8 +349,12 @@ class BayesTeamAgent:
             raise ConfigError(
                 "bayes-team: without fading the readings are exact; set model_sigma_db > 0 dB"
             )
+
+        def model(ch: Channel) -> tuple[object, ...]:  # what the filter reads of a channel
+            return (ch.pathloss, ch.p_tx_dbm, ch.fading, ch.average)
+
         for uav in view.uavs[1:]:
-            if uav.grid != first.grid or uav.channel != first.channel:
+            if uav.grid != first.grid or model(uav.channel) != model(first.channel):
                 raise ConfigError(
                     "bayes-team: every UAV must see the same floor plan and channel model"
                 )
