@@ -24,6 +24,7 @@ from rfseek.agents.bayes_team import (
 from rfseek.agents.team_base import TeamAgent, TeamEpochResult, TeamView
 from rfseek.agents.view import WallGrid
 from rfseek.engine import EpisodeSpec, run_one
+from rfseek.engine.team import TeamSpec, run_team_batch
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel
 from rfseek.world import builtin_map
@@ -472,3 +473,26 @@ def test_bayes_team_plans_on_the_office() -> None:
     headings = nav.choose(np.random.default_rng(0))
     assert headings.shape == (2,) and headings.dtype == np.int64
     assert ((headings >= 0) & (headings < 8)).all()
+
+
+# -- through the team engine (engine/team.py) ---------------------------------------------
+
+
+def test_bayes_team_one_uav_is_bayes_in_the_team_engine() -> None:
+    spec = EpisodeSpec(plan=TOY, agent=BayesAgent(), t_max_s=200.0)
+    ref = run_team_batch(TeamSpec(episode=spec), 4, seed=3, workers=1)  # bayes alone
+    got = run_team_batch(TeamSpec(episode=spec, agent=BayesTeamAgent()), 4, seed=3, workers=1)
+    np.testing.assert_array_equal(got.time_s, ref.time_s)
+    np.testing.assert_array_equal(got.metres_flown, ref.metres_flown)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("motion", ["still", "walk"])
+def test_bayes_team_finds_every_source_and_repeats_on_any_worker_count(motion: str) -> None:
+    spec = EpisodeSpec(plan=TOY, agent=BayesAgent(), t_max_s=300.0)
+    team = TeamSpec(episode=spec, n_uavs=3, n_sources=2, motion=motion, agent=BayesTeamAgent())
+    one = run_team_batch(team, 4, seed=5, workers=1)
+    two = run_team_batch(team, 4, seed=5, workers=2)
+    assert one.success.all()
+    for name in ("time_s", "found_time_s", "found_by", "metres_flown"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
