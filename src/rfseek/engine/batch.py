@@ -4,8 +4,11 @@ Episode ``i`` of a batch with root seed ``seed`` draws everything (its fading fi
 then every agent and obstacle draw) from ``Generator(PCG64(SeedSequence(seed,
 spawn_key=(*stream, i))))`` — exactly the i-th child of ``SeedSequence(seed).spawn(...)`` —
 so its result does not depend on the batch size, the worker count or the order of work.
-The compiled episode releases the GIL, so plain threads run its episodes in parallel; Python
-navigators hold the GIL, so their batches go to spawned processes, in chunks.
+The compiled episode releases the GIL, so plain threads run its episodes in parallel: the
+tabular learners' (``kernel.run_episode``) and those of the built-in navigators with a compiled
+episode loop (``engine.navloop``: ``gradient``, ``texplore``, ``texplore-table1``, with results
+identical to their Python loop). Other Python navigators hold the GIL, so their batches go to
+spawned processes, in chunks.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from rfseek.agents.base import Navigator
 from rfseek.errors import ConfigError
 
 from .kernel import LOG_COLUMNS, EpisodeOutcome, EpisodeParams, run_episode
+from .navloop import CompiledRunner, compiled_runner
 from .pyloop import run_python_episode
 from .spec import EpisodeSpec
 
@@ -140,11 +144,15 @@ def _episode(
     q: npt.NDArray[np.float64],
     log: npt.NDArray[np.float64],
     samples: npt.NDArray[np.float64],
+    runner: CompiledRunner | None = None,
 ) -> tuple[EpisodeOutcome, Navigator | None]:
-    """One episode on the compiled loop or the Python loop; ``q`` receives the Q-table."""
+    """One episode on the compiled loop, a navigator's compiled loop (``runner``, untraced
+    batches only) or the Python loop; ``q`` receives the Q-table."""
     table, site = spec.draw_channel(rng)
     if isinstance(spec.agent, TabularAgent):
         return EpisodeOutcome._make(run_episode(params, table, site, rng, q, log, samples)), None
+    if runner is not None:
+        return EpisodeOutcome._make(runner(params, table, site, rng)), None
     out, nav = run_python_episode(
         spec, spec.agent, params, table, site, rng, log if log.shape[0] else None,
         samples if samples.shape[0] else None,
@@ -267,18 +275,21 @@ def run_batch(
 ) -> BatchResult:
     """Run episodes ``first_episode .. first_episode + n_episodes − 1`` of a cell.
 
-    ``workers`` (default: all cores) share the work: threads for the compiled learners (numba
-    releases the GIL), processes for Python navigators (which hold it), whenever there are
-    enough episodes to repay starting them. ``progress`` is called with the number of
-    episodes just finished. Memory does not grow with episode length.
+    ``workers`` (default: all cores) share the work: threads for the compiled learners and the
+    navigators with a compiled loop (numba releases the GIL), processes for other Python
+    navigators (which hold it), whenever there are enough episodes to repay starting them.
+    ``progress`` is called with the number of episodes just finished. Memory does not grow
+    with episode length.
     """
     if n_episodes < 0 or int(n_episodes) != n_episodes:
         raise ConfigError(f"n_episodes must be a non-negative integer, got {n_episodes!r}")
     if workers is not None and workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers!r}")
     n_workers = min(workers or default_workers(), max(1, n_episodes))
+    runner = compiled_runner(spec)
     if (
         not isinstance(spec.agent, TabularAgent)
+        and runner is None
         and n_workers > 1
         and n_episodes > n_workers
         and not multiprocessing.current_process().daemon  # e.g. a Dask worker process
@@ -301,7 +312,7 @@ def run_batch(
 
     def work(k: int) -> int:
         rng = episode_rng(seed, first_episode + k, stream)
-        out, _ = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples)
+        out, _ = _episode(spec, params, rng, q_tables[k], empty_log, empty_samples, runner)
         time_s[k], success[k], epochs[k] = out.time_s, out.success, out.epochs
         metres[k], redraws[k], final[k] = out.metres_flown, out.redraws, out.final_distance_m
         state1[k] = out.state1_time_s

@@ -1,0 +1,138 @@
+"""The compiled navigator loops fly the very episodes of their Python navigators."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pytest
+
+from rfseek.agents import GradientAgent, TexploreAgent, make_agent
+from rfseek.agents._compiled import heading_free
+from rfseek.engine import EpisodeSpec, run_batch
+from rfseek.engine.batch import episode_rng
+from rfseek.engine.kernel import EpisodeOutcome
+from rfseek.engine.navloop import compiled_runner
+from rfseek.engine.pyloop import run_python_episode
+from rfseek.radio import Channel
+from rfseek.world import builtin_map
+from rfseek.world.distance import heading_moves
+
+from .conftest import corridor_plan
+
+# Cells: the paper's office (redraw rule), the toy map under the stop rule and the radius
+# rule with a linear average, and a narrow corridor (blocked headings all the time).
+CELLS: dict[str, dict[str, Any]] = {
+    "office": {"plan": builtin_map("office-120x75"), "t_max_s": 400.0},
+    "toy-stop-radius": {
+        "plan": builtin_map("toy"),
+        "obstacle_rule": "stop",
+        "success": "radius",
+        "success_radius_m": 0.5,
+        "window_s": 0.5,
+        "t_max_s": 300.0,
+        "channel": Channel(average="linear"),
+    },
+    "corridor": {"plan": corridor_plan(), "speed_mps": 2.0, "t_max_s": 200.0},
+}
+NAVIGATORS = ("gradient", "texplore", "texplore-table1")
+
+
+def _same(a: EpisodeOutcome, b: EpisodeOutcome) -> bool:
+    """Every field equal, bit for bit (NaN equal to NaN)."""
+    return all(
+        (math.isnan(x) and math.isnan(y)) if isinstance(x, float) and math.isnan(x) else x == y
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+@pytest.mark.parametrize("cell", sorted(CELLS))
+@pytest.mark.parametrize("name", NAVIGATORS)
+def test_navloop_episode_matches_python_loop_bit_for_bit(name: str, cell: str) -> None:
+    spec = EpisodeSpec(agent=make_agent(name), **CELLS[cell])
+    params = spec.kernel_params()
+    runner = compiled_runner(spec)
+    assert runner is not None
+    for i in range(4):
+        rng = episode_rng(3, i)
+        table, site = spec.draw_channel(rng)
+        python, _ = run_python_episode(spec, spec.agent, params, table, site, rng)
+        after_python = rng.random()  # both loops must also leave the generator alike
+        rng = episode_rng(3, i)
+        table, site = spec.draw_channel(rng)
+        compiled = EpisodeOutcome._make(runner(params, table, site, rng))
+        assert _same(python, compiled), (i, python, compiled)
+        assert rng.random() == after_python
+        assert python.epochs > 1
+
+
+@pytest.mark.parametrize("name", NAVIGATORS)
+def test_navloop_batch_on_threads_matches_python_batch(name: str) -> None:
+    spec = EpisodeSpec(agent=make_agent(name), **CELLS["toy-stop-radius"])
+    params = spec.kernel_params()
+    threads = run_batch(spec, 6, seed=11, first_episode=2, workers=2)
+    serial = run_batch(spec, 6, seed=11, first_episode=2, workers=1)
+    python = []
+    for i in range(2, 8):
+        rng = episode_rng(11, i)
+        table, site = spec.draw_channel(rng)
+        python.append(run_python_episode(spec, spec.agent, params, table, site, rng)[0])
+    for result in (threads, serial):
+        np.testing.assert_array_equal(result.time_s, [o.time_s for o in python])
+        np.testing.assert_array_equal(result.epochs, [o.epochs for o in python])
+        np.testing.assert_array_equal(result.metres_flown, [o.metres_flown for o in python])
+        np.testing.assert_array_equal(result.redraws, [o.redraws for o in python])
+        np.testing.assert_array_equal(result.final_distance_m, [o.final_distance_m for o in python])
+        assert result.state1_time_s is not None
+        np.testing.assert_array_equal(result.state1_time_s, [o.state1_time_s for o in python])
+        np.testing.assert_array_equal(result.success, [o.success for o in python])
+
+
+@dataclass(frozen=True)
+class _MyGradient(GradientAgent):
+    """A subclass may make another navigator: it must stay on the Python loop."""
+
+
+@pytest.mark.parametrize(
+    "agent",
+    [make_agent("bayes"), make_agent("bayes-robust"), make_agent("q-varying"), _MyGradient()],
+)
+def test_compiled_runner_is_none_for_navigators_without_a_compiled_loop(agent: Any) -> None:
+    assert compiled_runner(EpisodeSpec(plan=builtin_map("toy"), agent=agent)) is None
+
+
+def test_compiled_runner_covers_every_parameter_of_texplore() -> None:
+    agent = TexploreAgent(
+        states="table1", n_trees=3, sample_prob=0.8, reward_bound_db=2.0, n_rollouts=20,
+        max_depth=4, refit_every=3, memory=12, min_leaf=1,
+    )  # fmt: skip
+    spec = EpisodeSpec(agent=agent, **CELLS["corridor"])
+    params = spec.kernel_params()
+    runner = compiled_runner(spec)
+    assert runner is not None
+    for i in range(3):
+        rng = episode_rng(5, i)
+        table, site = spec.draw_channel(rng)
+        python, _ = run_python_episode(spec, agent, params, table, site, rng)
+        rng = episode_rng(5, i)
+        table, site = spec.draw_channel(rng)
+        assert _same(python, EpisodeOutcome._make(runner(params, table, site, rng)))
+        assert python.epochs > agent.memory  # the memory overflowed
+
+
+@pytest.mark.parametrize("stop_rule", [False, True])
+def test_heading_free_matches_heading_moves(stop_rule: bool) -> None:
+    plan = builtin_map("office-120x75")
+    walls = np.ascontiguousarray(plan.walls)
+    rng = np.random.default_rng(0)
+    height_m, width_m = walls.shape[0] * plan.cell_m, walls.shape[1] * plan.cell_m
+    for _ in range(300):
+        x, y = rng.uniform(0.0, width_m), rng.uniform(0.0, height_m)
+        step_m = float(rng.uniform(0.2, 4.0))
+        feasible, _, _ = heading_moves(
+            walls, plan.cell_m, x, y, step_m, stop_rule=stop_rule, stop_margin_m=0.05
+        )
+        got = [heading_free(walls, plan.cell_m, x, y, step_m, stop_rule, 0.05, a) for a in range(8)]
+        assert got == feasible.tolist()
