@@ -8,9 +8,22 @@ from typing import Any
 
 import numpy as np
 import pytest
+from scipy import special
 
 from rfseek.agents import GradientAgent, TexploreAgent, make_agent
 from rfseek.agents._compiled import heading_free
+from rfseek.agents._compiled_bayes import (
+    LOOP_EXP,
+    LOOP_HYPOT,
+    LOOP_LOG,
+    LOOP_LOG10,
+    LOOP_NDTR,
+    blas_order_holds,
+    pairwise_sum,
+    ufunc1,
+    ufunc2,
+    ufunc_loops,
+)
 from rfseek.engine import EpisodeSpec, run_batch
 from rfseek.engine.batch import episode_rng
 from rfseek.engine.kernel import EpisodeOutcome
@@ -23,7 +36,7 @@ from rfseek.world.distance import heading_moves
 from .conftest import corridor_plan
 
 # Cells: the paper's office (redraw rule), the toy map under the stop rule and the radius
-# rule with a linear average, and a narrow corridor (blocked headings all the time).
+# rule, and a narrow corridor (blocked headings all the time).
 CELLS: dict[str, dict[str, Any]] = {
     "office": {"plan": builtin_map("office-120x75"), "t_max_s": 400.0},
     "toy-stop-radius": {
@@ -33,11 +46,10 @@ CELLS: dict[str, dict[str, Any]] = {
         "success_radius_m": 0.5,
         "window_s": 0.5,
         "t_max_s": 300.0,
-        "channel": Channel(average="linear"),
     },
     "corridor": {"plan": corridor_plan(), "speed_mps": 2.0, "t_max_s": 200.0},
 }
-NAVIGATORS = ("gradient", "texplore", "texplore-table1")
+NAVIGATORS = ("gradient", "texplore", "texplore-table1", "bayes", "bayes-ptx")
 
 
 def _same(a: EpisodeOutcome, b: EpisodeOutcome) -> bool:
@@ -97,10 +109,48 @@ class _MyGradient(GradientAgent):
 
 @pytest.mark.parametrize(
     "agent",
-    [make_agent("bayes"), make_agent("bayes-robust"), make_agent("q-varying"), _MyGradient()],
+    [make_agent("bayes-nomap"), make_agent("bayes-robust"), make_agent("q-varying"), _MyGradient()],
 )
 def test_compiled_runner_is_none_for_navigators_without_a_compiled_loop(agent: Any) -> None:
     assert compiled_runner(EpisodeSpec(plan=builtin_map("toy"), agent=agent)) is None
+
+
+def test_compiled_runner_leaves_bayes_with_a_linear_average_on_the_python_loop() -> None:
+    plan = builtin_map("toy")
+    linear = EpisodeSpec(plan=plan, agent=make_agent("bayes"), channel=Channel(average="linear"))
+    assert compiled_runner(linear) is None
+    assert compiled_runner(EpisodeSpec(plan=plan, agent=make_agent("bayes"))) is not None
+
+
+def test_blas_order_holds_here() -> None:
+    # The reference machine's BLAS: where this fails, bayes quietly stays on the Python loop.
+    assert blas_order_holds()
+
+
+def test_pairwise_sum_matches_numpy_sum() -> None:
+    rng = np.random.default_rng(1)
+    for n in [*range(1, 300), 3100, 9000, 65537]:
+        x = np.exp(rng.uniform(-30.0, 0.0, n))
+        assert pairwise_sum(x, 0, n) == x.sum()
+
+
+def test_numpy_loops_called_from_numba_match_the_ufuncs() -> None:
+    rng = np.random.default_rng(2)
+    loops = ufunc_loops()
+    for n in (1, 7, 8, 9, 31, 3100, 24_800):
+        x = rng.uniform(1e-3, 1e4, n)
+        y = rng.uniform(-50.0, 50.0, n)
+        for which, ufunc in ((LOOP_LOG10, np.log10), (LOOP_LOG, np.log)):
+            out = np.empty(n)
+            ufunc1(loops, which, x, out, n)
+            np.testing.assert_array_equal(out, ufunc(x))
+        for which, ufunc in ((LOOP_EXP, np.exp), (LOOP_NDTR, special.ndtr)):
+            out = np.empty(n)
+            ufunc1(loops, which, -np.abs(y), out, n)
+            np.testing.assert_array_equal(out, ufunc(-np.abs(y)))
+        out = np.empty(n)
+        ufunc2(loops, LOOP_HYPOT, x, y, out, n)
+        np.testing.assert_array_equal(out, np.hypot(x, y))
 
 
 def test_compiled_runner_covers_every_parameter_of_texplore() -> None:

@@ -22,15 +22,27 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents._compiled import (
+    feasible_moves,
     gradient_choose,
     gradient_observe,
     texplore_fit,
 )
+from rfseek.agents._compiled_bayes import (
+    blas_order_holds,
+    field_at,
+    log_posterior,
+    mean_pathloss_db,
+    ufunc_loops,
+)
+from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
 from rfseek.agents.gradient import GradientAgent
 from rfseek.agents.texplore import TexploreAgent
 from rfseek.agents.texplore_plan import uct_plan
 from rfseek.agents.texplore_trees import N_ACTIONS
+from rfseek.agents.view import NavigatorView
 from rfseek.radio.site import Site
+from rfseek.world.distance import geodesic_field
+from rfseek.world.geometry import HEADING_UX, HEADING_UY
 
 from .kernel import EpisodeParams, first_step, step
 from .spec import EpisodeSpec
@@ -212,6 +224,237 @@ def run_texplore_episode(
     return t, terminated, epochs, metres, total_redraws, final, state1_t
 
 
+# -- bayes -------------------------------------------------------------------------------
+
+# What the compiled Bayesian loop asks Python for (under the GIL, in an objmode block): the
+# geodesic field to a target cell, and the fade statistics' weight and bias for an n_eff.
+# Keyed by an integer the runner passes in; one entry per (navigator record, view).
+_BAYES_HELPERS: dict[int, BayesNavigator] = {}
+_BAYES_KEYS: dict[tuple[BayesAgent, NavigatorView], int] = {}
+
+
+def _bayes_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
+    """``geodesic_field`` of the navigator's plan to ``goal_cell`` (cached, read-only)."""
+    nav = _BAYES_HELPERS[key]
+    return geodesic_field(nav.plan, goal_cell)
+
+
+def _bayes_weight(key: int, n_eff: float) -> npt.NDArray[np.float64]:
+    """[w, bias] of ``BayesNavigator._update`` for n_eff, by its own Python arithmetic."""
+    nav = _BAYES_HELPERS[key]
+    bias, fade_sd = fade_stats_db(nav.view.channel, n_eff)
+    w = 1.0 / (fade_sd**2 + nav.params.model_sigma_db**2)
+    return np.array([w, bias])
+
+
+_READONLY_FIELD = nb.types.Array(nb.types.float64, 1, "C", readonly=True)
+
+
+# Without nogil: the objmode block takes the GIL itself; these run inside the nogil loop.
+@nb.njit(cache=True)
+def _fetch_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
+    with nb.objmode(field=_READONLY_FIELD):
+        field = _bayes_field(key, goal_cell)
+    return field
+
+
+@nb.njit(cache=True)
+def _fetch_weight(key: int, n_eff: float) -> npt.NDArray[np.float64]:
+    with nb.objmode(out="float64[::1]"):
+        out = _bayes_weight(key, n_eff)
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _block_at(
+    block_of_cell: npt.NDArray[np.int64], ny: int, nx: int, cell_m: float, x_m: float, y_m: float
+) -> int:
+    """``BayesNavigator._block_at``."""
+    ix = min(max(int(x_m / cell_m), 0), nx - 1)
+    iy = min(max(int(y_m / cell_m), 0), ny - 1)
+    return block_of_cell[iy * nx + ix]
+
+
+@nb.njit(cache=True, nogil=True)
+def run_bayes_episode(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    key: int,
+    loops: npt.NDArray[np.int64],
+    hx: npt.NDArray[np.float64],
+    hy: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    cell_index: npt.NDArray[np.int64],
+    block_of_cell: npt.NDArray[np.int64],
+    along_m: npt.NDArray[np.float64],
+    lines: npt.NDArray[np.float64],
+    spatial: bool,
+    decorrelation_m: float,
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    lo_dbm: float,
+    hi_dbm: float,
+    revisit_penalty: float,
+) -> tuple[float, bool, int, float, int, float, float]:
+    """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
+    as ``run_python_episode``."""
+    scratch = np.empty((4, table.shape[1]))
+    window = np.empty(p.n_samples)
+    step_m = p.speed_mps * p.window_s
+    ny, nx = p.walls.shape
+    cell_m = p.cell_m
+    n_h = hx.shape[0]
+    s0 = 0.0
+    s1 = np.zeros(n_h)
+    s2 = np.zeros(n_h)
+    visits = np.zeros(n_h + 1, dtype=np.int64)  # index block + 1 (−1: a wall cell)
+    work = np.empty(max(2 * n_h * along_m.shape[0], 4 * n_h))
+    pathloss = np.empty(n_h)
+    log_post = np.empty(n_h)
+    last_n_eff = math.nan
+    weight, bias = 0.0, 0.0
+    goal = cell_index[0]  # a first field, so that the variable has its type
+    field = _fetch_field(key, goal)
+    feasible = np.zeros(8, dtype=np.bool_)
+    ex = np.empty(8)
+    ey = np.empty(8)
+    feasible2 = np.zeros(8, dtype=np.bool_)
+    ex2 = np.empty(8)
+    ey2 = np.empty(8)
+    px = np.empty(8)
+    py = np.empty(8)
+    vals = np.empty(8)
+    reach = np.empty(8)
+    cost = np.empty(8)
+    x_nav, y_nav = p.start_x_m, p.start_y_m
+    chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        p, table, site, rng, scratch, window
+    )
+    state1_t = t if s == 0 else math.nan
+    epochs, metres, total_redraws = 0, 0.0, 0
+    while True:
+        # BayesNavigator.observe: fold P̄ into the sufficient statistics, then move.
+        travelled = flown if spatial else step_m
+        n_eff = min(float(p.n_samples), 1.0 + travelled / decorrelation_m)
+        if n_eff != last_n_eff:
+            wb = _fetch_weight(key, n_eff)
+            weight, bias = wb[0], wb[1]
+            last_n_eff = n_eff
+        mean_pathloss_db(
+            loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a], HEADING_UY[a], flown,
+            work, pathloss,
+        )  # fmt: skip
+        s0 += weight
+        for i in range(n_h):
+            resid = mean - (bias - pathloss[i])
+            s1[i] += weight * resid
+            s2[i] += weight * resid * resid
+        x_nav, y_nav = x, y
+        visits[_block_at(block_of_cell, ny, nx, cell_m, x_nav, y_nav) + 1] += 1
+        epochs += 1
+        metres += flown
+        total_redraws += redraws
+        if terminated or truncated:
+            break
+        # BayesNavigator.choose: descend the geodesic field to the MAP hypothesis.
+        log_posterior(
+            loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
+            log_post,
+        )  # fmt: skip
+        target = cell_index[np.argmax(log_post)]
+        if target != goal:
+            field = _fetch_field(key, target)
+            goal = target
+        feasible_moves(
+            p.walls, cell_m, x_nav, y_nav, step_m, p.stop_rule, p.stop_margin_m, feasible, ex, ey
+        )
+        n_ends = 0
+        for h in range(8):
+            if feasible[h]:
+                px[n_ends] = ex[h]
+                py[n_ends] = ey[h]
+                n_ends += 1
+        if n_ends == 0:
+            chosen = int(rng.integers(0, 8))
+        else:
+            field_at(loops, field, ny, nx, cell_m, px, py, n_ends, vals)
+            e = 0
+            for h in range(8):
+                reach[h] = math.inf
+                if feasible[h]:
+                    reach[h] = vals[e]
+                    e += 1
+            px[0] = x_nav
+            py[0] = y_nav
+            field_at(loops, field, ny, nx, cell_m, px, py, 1, vals)
+            if not reach.min() < vals[0] - 0.25 * step_m:
+                for h in range(8):
+                    if not feasible[h]:
+                        continue
+                    feasible_moves(
+                        p.walls, cell_m, ex[h], ey[h], step_m, p.stop_rule, p.stop_margin_m,
+                        feasible2, ex2, ey2,
+                    )  # fmt: skip
+                    n2 = 0
+                    for h2 in range(8):
+                        if feasible2[h2]:
+                            px[n2] = ex2[h2]
+                            py[n2] = ey2[h2]
+                            n2 += 1
+                    if n2 > 0:
+                        field_at(loops, field, ny, nx, cell_m, px, py, n2, vals)
+                        further = vals[:n2].min()
+                        reach[h] = min(reach[h], further)
+            for h in range(8):
+                cost[h] = reach[h]
+                if feasible[h]:
+                    seen = visits[_block_at(block_of_cell, ny, nx, cell_m, ex[h], ey[h]) + 1]
+                    cost[h] += revisit_penalty * step_m * seen
+            top = cost.min() + 1e-9
+            n_best = 0
+            for h in range(8):
+                if cost[h] <= top:
+                    n_best += 1
+            pick = 0 if n_best == 1 else int(rng.integers(0, n_best))
+            for h in range(8):
+                if cost[h] <= top:
+                    if pick == 0:
+                        chosen = h
+                        break
+                    pick -= 1
+        x, y, t, s, terminated, truncated, a, flown, redraws, mean, _ = _step(
+            p, table, site, rng, scratch, x, y, t, mean, chosen, window
+        )
+        if s == 0 and math.isnan(state1_t):
+            state1_t = t
+    final = math.hypot(x - p.source_x_m, y - p.source_y_m)
+    return t, terminated, epochs, metres, total_redraws, final, state1_t
+
+
+def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None:
+    """The compiled loop of a ``BayesAgent`` record (map known, dB average), or None."""
+    view = spec.navigator_view
+    if not agent.map_known or view.channel.average != "db" or not blas_order_holds():
+        return None
+    nav = agent.navigator(view, np.random.default_rng(0))  # its checks; it draws nothing
+    key = _BAYES_KEYS.setdefault((agent, view), len(_BAYES_KEYS))
+    _BAYES_HELPERS[key] = nav
+    loops = ufunc_loops()
+    grid = nav.grid
+    hx = np.ascontiguousarray(grid.xy_m[:, 0])
+    hy = np.ascontiguousarray(grid.xy_m[:, 1])
+    lines = np.asarray(nav._lines, dtype=np.float64)
+    spatial = view.channel.fading.domain == "spatial"
+    lo, hi = (float(v) for v in agent.p_tx_range_dbm)
+    return lambda p, table, site, rng: run_bayes_episode(
+        p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
+        grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
+        bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi, float(agent.revisit_penalty),
+    )  # fmt: skip
+
+
 def compiled_runner(spec: EpisodeSpec) -> CompiledRunner | None:
     """The compiled episode loop of ``spec``'s navigator, or None if it has none (then the
     batch runs it on ``pyloop``). Only the built-in records themselves, not subclasses: a
@@ -233,4 +476,6 @@ def compiled_runner(spec: EpisodeSpec) -> CompiledRunner | None:
             float(tx.uct_lambda), int(tx.refit_every), int(tx.memory),
             float(tx.split_fraction), int(tx.min_leaf),
         )  # fmt: skip
+    if type(agent) is BayesAgent:
+        return _bayes_runner(spec, agent)
     return None

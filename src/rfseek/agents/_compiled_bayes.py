@@ -1,0 +1,472 @@
+"""Compiled per-epoch work of the Bayesian localizer (``bayes``, ``bayes-ptx``, map known).
+
+``agents/bayes.py``'s ``BayesNavigator`` is the reference; these numba functions (``nogil``)
+do its filter update and its planner on arrays, with the same results bit for bit, so that
+``engine/navloop.py`` runs a whole episode without the GIL. Three things make that exact:
+
+- **NumPy's own elementwise loops.** On x86-64 NumPy evaluates ``log10``, ``exp``, ``hypot``
+  (and SciPy's ``ndtr``, ``log``) with its SIMD kernels, which differ from the C library's
+  in the last bit for a few per cent of inputs; the compiled code calls those very loops
+  (``numpy.ufunc._get_strided_loop``, the low-level access NumPy provides for compiled
+  callers), with the strides NumPy uses, never a re-implementation.
+- **NumPy's summation orders**: the pairwise sum of ``ndarray.sum`` and the row-by-vector
+  product of ``loss @ weight`` as the BLAS kernel computes it (4-lane FMA accumulation, its
+  tail rule). ``blas_order_holds()`` checks the latter against ``@`` on this machine at
+  first use; where it does not hold (another BLAS build), ``engine.navloop`` keeps these
+  navigators on the Python loop.
+- **The same distance fields**: the geodesic field of each MAP target comes from
+  ``world.distance.geodesic_field`` (SciPy's Dijkstra, cached), fetched under the GIL only
+  when the target changes (a numba ``objmode`` block).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import math
+from typing import Any
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+from scipy import special
+
+__all__ = [
+    "LOOP_EXP",
+    "LOOP_HYPOT",
+    "LOOP_LOG",
+    "LOOP_LOG10",
+    "LOOP_NDTR",
+    "blas_order_holds",
+    "field_at",
+    "gemv_cols",
+    "gemv_rows",
+    "log_posterior",
+    "mean_pathloss_db",
+    "pairwise_sum",
+    "ufunc1",
+    "ufunc2",
+    "ufunc_loops",
+]
+
+LOOP_LOG10, LOOP_EXP, LOOP_HYPOT, LOOP_NDTR, LOOP_LOG = 0, 1, 2, 3, 4
+_UFUNCS = ((np.log10, 1), (np.exp, 1), (np.hypot, 2), (special.ndtr, 1), (np.log, 1))
+_CAPSULE = b"numpy_1.24_ufunc_call_info"
+
+
+class _CallInfo(ctypes.Structure):
+    """NumPy's ``ufunc_call_info`` (see ``numpy.ufunc._get_strided_loop``)."""
+
+    _fields_ = [
+        ("strided_loop", ctypes.c_void_p),
+        ("context", ctypes.c_void_p),
+        ("auxdata", ctypes.c_void_p),
+        ("requires_pyapi", ctypes.c_ubyte),
+        ("no_floatingpoint_errors", ctypes.c_ubyte),
+    ]
+
+
+_capsules: list[Any] = []  # NumPy ties each loop's auxdata to its capsule: keep them alive
+
+
+@functools.cache
+def ufunc_loops() -> npt.NDArray[np.int64]:
+    """(5, 3) [loop, context, auxdata] addresses of the float64 loops of log10, exp, hypot,
+    ndtr and log, for contiguous operands (rows ``LOOP_*``)."""
+    get = ctypes.pythonapi.PyCapsule_GetPointer
+    get.restype = ctypes.c_void_p
+    get.argtypes = [ctypes.py_object, ctypes.c_char_p]
+    out = np.zeros((len(_UFUNCS), 3), dtype=np.int64)
+    f8 = np.dtype(np.float64)
+    for row, (ufunc, nin) in enumerate(_UFUNCS):
+        _, info = ufunc._resolve_dtypes_and_context((f8,) * nin + (None,))
+        ufunc._get_strided_loop(info, fixed_strides=(8,) * (nin + 1))
+        _capsules.append(info)
+        call = _CallInfo.from_address(get(info, _CAPSULE))
+        if call.requires_pyapi:  # pragma: no cover - float64 loops never need the GIL
+            raise RuntimeError(f"numpy's {ufunc.__name__} loop needs the GIL")
+        out[row] = (call.strided_loop, call.context, call.auxdata)
+    out.setflags(write=False)
+    return out
+
+
+def _call_loop_typer(typingctx, fn, ctx, data, dims, strides, aux):
+    """Call a NumPy strided loop at address ``fn``: loop(context, data, dims, strides, aux)."""
+    sig = types.int32(types.int64, types.int64, types.int64, types.int64, types.int64,
+                      types.int64)  # fmt: skip
+
+    def codegen(context, builder, signature, args):
+        i8p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.IntType(32), [i8p] * 5)
+        callee = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(callee, [builder.inttoptr(a, i8p) for a in args[1:]])
+
+    return sig, codegen
+
+
+def _fma_typer(typingctx, a, b, c):
+    """a·b + c rounded once (IEEE fused multiply-add)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, [d, d, d]),
+                                            "llvm.fma.f64")  # fmt: skip
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+_call_loop: Any = intrinsic(_call_loop_typer)
+_fma: Any = intrinsic(_fma_typer)
+
+
+@nb.njit(cache=True, nogil=True)
+def ufunc1(
+    loops: npt.NDArray[np.int64],
+    which: int,
+    x: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+    n: int,
+) -> None:
+    """out[:n] = f(x[:n]) by NumPy's float64 loop ``which`` (contiguous 1-D buffers)."""
+    data = np.empty(2, dtype=np.int64)
+    data[0] = x.ctypes.data
+    data[1] = out.ctypes.data
+    dims = np.full(1, n, dtype=np.int64)
+    strides = np.full(2, 8, dtype=np.int64)
+    _call_loop(loops[which, 0], loops[which, 1], data.ctypes.data, dims.ctypes.data,
+               strides.ctypes.data, loops[which, 2])  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True)
+def ufunc2(
+    loops: npt.NDArray[np.int64],
+    which: int,
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+    n: int,
+) -> None:
+    """out[:n] = f(x[:n], y[:n]) by NumPy's float64 loop ``which`` (contiguous buffers)."""
+    data = np.empty(3, dtype=np.int64)
+    data[0] = x.ctypes.data
+    data[1] = y.ctypes.data
+    data[2] = out.ctypes.data
+    dims = np.full(1, n, dtype=np.int64)
+    strides = np.full(3, 8, dtype=np.int64)
+    _call_loop(loops[which, 0], loops[which, 1], data.ctypes.data, dims.ctypes.data,
+               strides.ctypes.data, loops[which, 2])  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True)
+def _block_sum(a: npt.NDArray[np.float64], lo: int, n: int) -> float:
+    """NumPy's pairwise-sum leaf (n ≤ 128): sequential below 8, else 8 accumulators."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - n % 8:
+        j = lo + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@nb.njit(cache=True, nogil=True)
+def pairwise_sum(a: npt.NDArray[np.float64], lo: int, n: int) -> float:
+    """Σ a[lo : lo + n] in NumPy's pairwise order (``ndarray.sum`` of a contiguous array):
+    blocks of at most 128, halves split at a multiple of 8 (its recursion, on a stack)."""
+    frame_lo = np.empty(64, dtype=np.int64)
+    frame_n = np.empty(64, dtype=np.int64)
+    stage = np.zeros(64, dtype=np.int64)
+    values = np.empty(64)
+    frame_lo[0], frame_n[0], stage[0] = lo, n, 0
+    top, n_values = 1, 0
+    while top > 0:
+        f = top - 1
+        if frame_n[f] <= 128:
+            values[n_values] = _block_sum(a, frame_lo[f], frame_n[f])
+            n_values += 1
+            top -= 1
+            continue
+        half = frame_n[f] // 2
+        half -= half % 8
+        if stage[f] == 0:  # the left half first
+            stage[f] = 1
+            frame_lo[top], frame_n[top], stage[top] = frame_lo[f], half, 0
+            top += 1
+        elif stage[f] == 1:  # then the right half
+            stage[f] = 2
+            frame_lo[top], frame_n[top], stage[top] = frame_lo[f] + half, frame_n[f] - half, 0
+            top += 1
+        else:  # left + right
+            values[n_values - 2] = values[n_values - 2] + values[n_values - 1]
+            n_values -= 1
+            top -= 1
+    return values[0]
+
+
+@nb.njit(cache=True, nogil=True)
+def gemv_rows(
+    mat: npt.NDArray[np.float64], m: int, w: npt.NDArray[np.float64], out: npt.NDArray[np.float64]
+) -> None:
+    """out[i] = Σ_j mat[i, j]·w[j] over j < m, in the order of ``mat[:, :m] @ w[:m]`` (the
+    BLAS dgemv kernel: 4-lane FMA accumulation reduced (l0 + l2) + (l1 + l3), then the last
+    m mod 4 terms)."""
+    m4 = m - m % 4
+    for i in range(mat.shape[0]):
+        y = 0.0
+        if m4:
+            l0 = l1 = l2 = l3 = 0.0
+            for j in range(0, m4, 4):
+                l0 = _fma(mat[i, j], w[j], l0)
+                l1 = _fma(mat[i, j + 1], w[j + 1], l1)
+                l2 = _fma(mat[i, j + 2], w[j + 2], l2)
+                l3 = _fma(mat[i, j + 3], w[j + 3], l3)
+            y = (l0 + l2) + (l1 + l3)
+        tail = m - m4
+        if tail == 1:
+            y = _fma(mat[i, m4], w[m4], y)
+        elif tail >= 2:
+            e = _fma(mat[i, m4], w[m4], mat[i, m4 + 1] * w[m4 + 1])
+            if tail == 3:
+                e = _fma(mat[i, m4 + 2], w[m4 + 2], e)
+            y = y + e
+        out[i] = y
+
+
+@nb.njit(cache=True, nogil=True)
+def gemv_cols(
+    mat_t: npt.NDArray[np.float64],
+    n_rows: int,
+    m: int,
+    w: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+) -> None:
+    """``gemv_rows`` of the (n_rows, m) matrix stored column-major in ``mat_t`` (column j
+    at ``j·n_rows``): the same arithmetic per row, vectorised across rows."""
+    m4 = m - m % 4
+    tail = m - m4
+    for i in range(n_rows):
+        out[i] = 0.0
+    for j in range(0, m4, 4):
+        c0 = mat_t[j * n_rows : (j + 1) * n_rows]
+        c1 = mat_t[(j + 1) * n_rows : (j + 2) * n_rows]
+        c2 = mat_t[(j + 2) * n_rows : (j + 3) * n_rows]
+        c3 = mat_t[(j + 3) * n_rows : (j + 4) * n_rows]
+        if j == 0:
+            lanes = np.zeros((4, n_rows))
+        for i in range(n_rows):
+            lanes[0, i] = _fma(c0[i], w[j], lanes[0, i])
+            lanes[1, i] = _fma(c1[i], w[j + 1], lanes[1, i])
+            lanes[2, i] = _fma(c2[i], w[j + 2], lanes[2, i])
+            lanes[3, i] = _fma(c3[i], w[j + 3], lanes[3, i])
+    if m4:
+        for i in range(n_rows):
+            out[i] = (lanes[0, i] + lanes[2, i]) + (lanes[1, i] + lanes[3, i])
+    if tail == 1:
+        c0 = mat_t[m4 * n_rows : (m4 + 1) * n_rows]
+        for i in range(n_rows):
+            out[i] = _fma(c0[i], w[m4], out[i])
+    elif tail >= 2:
+        c0 = mat_t[m4 * n_rows : (m4 + 1) * n_rows]
+        c1 = mat_t[(m4 + 1) * n_rows : (m4 + 2) * n_rows]
+        for i in range(n_rows):
+            e = _fma(c0[i], w[m4], c1[i] * w[m4 + 1])
+            if tail == 3:
+                e = _fma(mat_t[(m4 + 2) * n_rows + i], w[m4 + 2], e)
+            out[i] = out[i] + e
+
+
+@functools.cache
+def blas_order_holds(n_rows: int = 1031) -> bool:
+    """True if ``gemv_rows`` reproduces ``@`` bit for bit here, for 1..8 columns."""
+    rng = np.random.default_rng(20261215)
+    for m in range(1, 9):
+        mat = np.ascontiguousarray(rng.uniform(40.0, 130.0, (n_rows, m)))
+        w = rng.uniform(0.0, 1.0, m)
+        w /= w.sum()
+        out = np.empty(n_rows)
+        gemv_rows(mat, m, w, out)
+        out_t = np.empty(n_rows)
+        gemv_cols(np.ascontiguousarray(mat.T).reshape(-1), n_rows, m, w, out_t)
+        if not (np.array_equal(out, mat @ w) and np.array_equal(out_t, mat @ w)):
+            return False
+    return True
+
+
+# -- the filter and the planner ---------------------------------------------------------
+
+
+@nb.njit(cache=True, nogil=True)
+def mean_pathloss_db(
+    loops: npt.NDArray[np.int64],
+    hx: npt.NDArray[np.float64],
+    hy: npt.NDArray[np.float64],
+    along_m: npt.NDArray[np.float64],
+    lines: npt.NDArray[np.float64],
+    x0: float,
+    y0: float,
+    ux: float,
+    uy: float,
+    flown_m: float,
+    work: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+) -> None:
+    """``BayesNavigator._mean_pathloss_db`` (dB average) into ``out`` (K,); ``work`` holds
+    at least 2·K·len(along_m) values."""
+    m = along_m.shape[0]
+    k = int(np.searchsorted(along_m, flown_m))  # side="left"
+    pts = np.empty(m)
+    wts = np.empty(m)
+    if k < m:
+        mm = k + 1
+        for j in range(k):
+            pts[j] = along_m[j]
+            wts[j] = 1.0 / m
+        pts[k] = flown_m
+        wts[k] = float(m - k) / m
+    else:
+        mm = m
+        for j in range(m):
+            pts[j] = along_m[j]
+            wts[j] = 1.0 / m
+    px = np.empty(mm)
+    py = np.empty(mm)
+    for j in range(mm):
+        px[j] = x0 + pts[j] * ux
+        py[j] = y0 + pts[j] * uy
+    a1, b1, a2, b2, d2_min, use_max = lines[0], lines[1], lines[2], lines[3], lines[4], lines[5]
+    n_h = hx.shape[0]
+    size = n_h * mm
+    # Column-major (point j, hypothesis i) buffers: the elementwise steps do not depend on
+    # the layout, and the weighted sum keeps each row's order (gemv_cols).
+    d2 = work[:size]
+    for j in range(mm):
+        pxj = px[j]
+        pyj = py[j]
+        col = d2[j * n_h : (j + 1) * n_h]
+        for i in range(n_h):
+            dx = hx[i] - pxj
+            dy = hy[i] - pyj
+            col[i] = max(dx * dx + dy * dy, d2_min)
+    loss = work[size : 2 * size]
+    ufunc1(loops, LOOP_LOG10, d2, loss, size)
+    if use_max:
+        for e in range(size):
+            loss[e] = max(a1 + b1 * loss[e], a2 + b2 * loss[e])
+    else:
+        for e in range(size):
+            loss[e] = a1 + b1 * loss[e]
+    gemv_cols(loss, n_h, mm, wts, out)
+
+
+@nb.njit(cache=True, nogil=True)
+def log_posterior(
+    loops: npt.NDArray[np.int64],
+    s0: float,
+    s1: npt.NDArray[np.float64],
+    s2: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    lo_dbm: float,
+    hi_dbm: float,
+    work: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+) -> None:
+    """``BayesNavigator.log_posterior`` into ``out`` (K,); ``work`` holds at least 4·K."""
+    n_h = s1.shape[0]
+    log_l = work[:n_h]
+    if s0 == 0.0:
+        for i in range(n_h):
+            log_l[i] = 0.0
+    elif estimate_p_tx:
+        s = 1.0 / math.sqrt(s0)
+        zh = work[n_h : 2 * n_h]
+        zl = work[2 * n_h : 3 * n_h]
+        for i in range(n_h):
+            m = s1[i] / s0
+            zh[i] = (hi_dbm - m) / s
+            zl[i] = (lo_dbm - m) / s
+        ufunc1(loops, LOOP_NDTR, zh, zh, n_h)
+        ufunc1(loops, LOOP_NDTR, zl, zl, n_h)
+        for i in range(n_h):
+            zh[i] = max(zh[i] - zl[i], 1e-300)
+        ufunc1(loops, LOOP_LOG, zh, zh, n_h)
+        for i in range(n_h):
+            log_l[i] = -0.5 * (s2[i] - s1[i] * (s1[i] / s0)) + zh[i]
+    else:
+        p = p_tx_dbm
+        for i in range(n_h):
+            log_l[i] = -0.5 * (s2[i] - 2.0 * p * s1[i] + p * p * s0)
+    top = -math.inf
+    for i in range(n_h):
+        log_l[i] = log_l[i] + log_prior[i]
+        top = max(top, log_l[i])
+    shifted = work[3 * n_h : 4 * n_h]
+    for i in range(n_h):
+        shifted[i] = log_l[i] - top
+    ufunc1(loops, LOOP_EXP, shifted, shifted, n_h)
+    norm = top + math.log(pairwise_sum(shifted, 0, n_h))
+    for i in range(n_h):
+        out[i] = log_l[i] - norm
+
+
+_NEIGHBOUR_DY = np.array([-1, -1, -1, 0, 0, 0, 1, 1, 1])
+_NEIGHBOUR_DX = np.array([-1, 0, 1, -1, 0, 1, -1, 0, 1])
+
+
+@nb.njit(cache=True, nogil=True)
+def field_at(
+    loops: npt.NDArray[np.int64],
+    field: npt.NDArray[np.float64],
+    ny: int,
+    nx: int,
+    cell_m: float,
+    xs: npt.NDArray[np.float64],
+    ys: npt.NDArray[np.float64],
+    n: int,
+    out: npt.NDArray[np.float64],
+) -> None:
+    """``world.distance.field_at`` at the first ``n`` points into ``out``."""
+    gx = np.empty(9 * n)
+    gy = np.empty(9 * n)
+    base = np.empty(9 * n)
+    for p in range(n):
+        ix = math.floor(xs[p] / cell_m)
+        iy = math.floor(ys[p] / cell_m)
+        for k in range(9):
+            jy = iy + _NEIGHBOUR_DY[k]
+            jx = ix + _NEIGHBOUR_DX[k]
+            e = 9 * p + k
+            inside = jy >= 0 and jy < ny and jx >= 0 and jx < nx
+            base[e] = field[jy * nx + jx] if inside else math.inf
+            gx[e] = (jx + 0.5) * cell_m - xs[p]
+            gy[e] = (jy + 0.5) * cell_m - ys[p]
+    ufunc2(loops, LOOP_HYPOT, gx, gy, gx, 9 * n)
+    for p in range(n):
+        best = math.inf
+        for k in range(9):
+            best = min(best, base[9 * p + k] + gx[9 * p + k])
+        out[p] = best
