@@ -5,10 +5,10 @@ then every agent and obstacle draw) from ``Generator(PCG64(SeedSequence(seed,
 spawn_key=(*stream, i))))`` — exactly the i-th child of ``SeedSequence(seed).spawn(...)`` —
 so its result does not depend on the batch size, the worker count or the order of work.
 The compiled episode releases the GIL, so plain threads run its episodes in parallel: the
-tabular learners' (``kernel.run_episode``) and those of the built-in navigators with a compiled
-episode loop (``engine.navloop``: ``gradient``, ``texplore``, ``texplore-table1``, with results
-identical to their Python loop). Other Python navigators hold the GIL, so their batches go to
-spawned processes, in chunks.
+tabular learners' (``kernel.run_episode``) and those of the built-in navigators with a
+compiled episode loop (``engine.navloop``: ``gradient``, ``texplore``, ``texplore-table1``,
+``bayes``, ``bayes-ptx``, with results identical to their Python loop). Other Python
+navigators hold the GIL, so their batches go to spawned processes, in chunks.
 """
 
 from __future__ import annotations

@@ -1,0 +1,123 @@
+"""Model-based navigators per epoch: the compiled loop (``engine.navloop``) against the Python
+loop (``engine.pyloop``, what a batch ran before), and 1 against 2 threads (issue 15, item 2).
+
+Run: ``make bench`` (or ``python -m pytest benchmarks/test_bench_navigators.py
+--benchmark-only -p no:xdist``). Each benchmark times the compiled batch; ``extra_info`` holds
+its epochs/s, the Python loop's on the same episodes in the same process (the before figure:
+``pyloop`` and the navigator classes are the code every batch of these navigators ran until
+the compiled loops), their ratio (target ≥ 10), and for two threads the ratio to one.
+Measurements, not assertions; the results themselves are held identical by
+``tests/engine/test_navloop.py``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from rfseek.agents import make_agent
+from rfseek.engine import EpisodeSpec, run_batch
+from rfseek.engine.batch import episode_rng
+from rfseek.engine.navloop import compiled_runner
+from rfseek.engine.pyloop import run_python_episode
+from rfseek.world import builtin_map
+
+NAVIGATORS = ("bayes", "bayes-ptx", "gradient", "texplore")
+EPISODES = 8  # per round: the first episodes of seed 1 on the paper's office, T_max 3600 s
+PLAN = builtin_map("office-120x75")
+
+
+def _python_epochs_per_s(spec: EpisodeSpec, episodes: int) -> float:
+    """Epochs/s of the Python loop on episodes 0..episodes − 1 of seed 1."""
+    params = spec.kernel_params()
+    epochs = 0
+    t0 = time.perf_counter()
+    for i in range(episodes):
+        rng = episode_rng(1, i)
+        table, site = spec.draw_channel(rng)
+        epochs += run_python_episode(spec, spec.agent, params, table, site, rng)[0].epochs
+    return epochs / (time.perf_counter() - t0)
+
+
+@pytest.mark.parametrize("name", NAVIGATORS)
+def test_bench_navigator_compiled_vs_python_loop(benchmark, name: str) -> None:  # type: ignore[no-untyped-def]
+    spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
+    run_batch(spec, 1, seed=1, workers=1)  # compile, and the fields of the first targets
+    before = _python_epochs_per_s(spec, EPISODES)
+    result = benchmark.pedantic(
+        run_batch, args=(spec, EPISODES, 1), kwargs={"workers": 1}, rounds=3
+    )
+    after = int(result.epochs.sum()) / benchmark.stats.stats.mean
+    benchmark.extra_info.update(
+        navigator=name,
+        epochs=int(result.epochs.sum()),
+        python_loop_epochs_per_s=before,
+        compiled_epochs_per_s=after,
+        speedup=after / before,
+        target_speedup=10.0,
+    )
+
+
+@pytest.mark.parametrize("name", NAVIGATORS)
+def test_bench_navigator_two_threads(benchmark, name: str) -> None:  # type: ignore[no-untyped-def]
+    spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
+    run_batch(spec, 2 * EPISODES, seed=1, workers=1)  # compile; every target's field cached
+    t0 = time.perf_counter()
+    one = run_batch(spec, 2 * EPISODES, seed=1, workers=1)
+    one_s = time.perf_counter() - t0
+    result = benchmark.pedantic(
+        run_batch, args=(spec, 2 * EPISODES, 1), kwargs={"workers": 2}, rounds=3
+    )
+    two_s = benchmark.stats.stats.mean
+    benchmark.extra_info.update(
+        navigator=name,
+        epochs=int(result.epochs.sum()),
+        one_thread_epochs_per_s=int(one.epochs.sum()) / one_s,
+        two_thread_epochs_per_s=int(result.epochs.sum()) / two_s,
+        two_vs_one_thread=one_s / two_s,
+    )
+
+
+def main(argv: list[str]) -> None:
+    """Old against new on the same episodes, alternated, CPU time (for a busy machine), then
+    1 against 2 threads (wall time). ``python benchmarks/test_bench_navigators.py 4 bayes``"""
+    n = int(argv[0])
+    for name in argv[1:] or NAVIGATORS:
+        spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
+        params = spec.kernel_params()
+        runner = compiled_runner(spec)
+        assert runner is not None
+        run_batch(spec, 2 * n, seed=1, workers=1)  # compile, cache the fields
+        old_s = new_s = 0.0
+        epochs = 0
+        for _ in range(2):
+            for i in range(n):
+                rng = episode_rng(1, i)
+                table, site = spec.draw_channel(rng)
+                t0 = time.process_time()
+                out = run_python_episode(spec, spec.agent, params, table, site, rng)[0]
+                old_s += time.process_time() - t0
+                rng = episode_rng(1, i)
+                table, site = spec.draw_channel(rng)
+                t0 = time.process_time()
+                runner(params, table, site, rng)
+                new_s += time.process_time() - t0
+                epochs += out.epochs
+        walls = []
+        for workers in (1, 2):
+            t0 = time.perf_counter()
+            run_batch(spec, 2 * n, seed=1, workers=workers)
+            walls.append(time.perf_counter() - t0)
+        print(
+            f"{name}: {epochs} epochs; Python loop {epochs / old_s:.3g} epochs/s, compiled "
+            f"{epochs / new_s:.3g} epochs/s: {old_s / new_s:.2f}x; 2 threads vs 1 "
+            f"{walls[0] / walls[1]:.2f}x",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1:])
