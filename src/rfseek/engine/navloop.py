@@ -439,7 +439,10 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     if not agent.map_known or view.channel.average != "db" or not blas_order_holds():
         return None
     nav = agent.navigator(view, np.random.default_rng(0))  # its checks; it draws nothing
-    key = _BAYES_KEYS.setdefault((agent, view), len(_BAYES_KEYS))
+    try:  # one helper entry per (record, view), however many batches run the cell
+        key = _BAYES_KEYS.setdefault((agent, view), len(_BAYES_HELPERS))
+    except TypeError:  # an unhashable channel: a fresh entry
+        key = len(_BAYES_HELPERS)
     _BAYES_HELPERS[key] = nav
     loops = ufunc_loops()
     grid = nav.grid
