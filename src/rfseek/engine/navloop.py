@@ -1,0 +1,484 @@
+"""Compiled episode loops of the model-based navigators, for batches on threads.
+
+``engine.pyloop`` runs any ``Navigator`` in Python around the compiled epoch kernel; it holds
+the GIL between kernel calls, so its batches need processes. For the built-in navigators
+whose per-epoch work is compiled (``agents/_compiled.py``), the loops here run the whole
+episode in numba (``nogil``): the same first epoch, the same ``step`` calls and the same
+navigator arithmetic on the same draws in the same order as ``run_python_episode`` with the
+navigator's Python class, so every ``EpisodeOutcome`` field is identical, bit for bit
+(``tests/engine/test_navloop.py``), and a batch runs on threads like the tabular learners.
+
+``compiled_runner(spec)`` picks the loop for a spec's navigator, or None (plugins,
+subclasses, ``bayes-robust``, the map-free variants: they stay on ``pyloop``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+
+from rfseek.agents._compiled import (
+    feasible_moves,
+    gradient_choose,
+    gradient_observe,
+    texplore_fit,
+)
+from rfseek.agents._compiled_bayes import (
+    blas_order_holds,
+    field_at,
+    log_posterior,
+    mean_pathloss_db,
+    ufunc_loops,
+)
+from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
+from rfseek.agents.gradient import GradientAgent
+from rfseek.agents.texplore import TexploreAgent
+from rfseek.agents.texplore_plan import uct_plan
+from rfseek.agents.texplore_trees import N_ACTIONS
+from rfseek.agents.view import NavigatorView
+from rfseek.radio.site import Site
+from rfseek.world.distance import geodesic_field
+from rfseek.world.geometry import HEADING_UX, HEADING_UY
+
+from .kernel import EpisodeParams, first_step, step
+from .spec import EpisodeSpec
+
+__all__ = ["CompiledRunner", "compiled_runner", "run_gradient_episode", "run_texplore_episode"]
+
+# (params, fading table, site, rng) -> the EpisodeOutcome tuple
+CompiledRunner = Callable[
+    [EpisodeParams, npt.NDArray[np.float64], Site | None, np.random.Generator],
+    tuple[float, bool, int, float, int, float, float],
+]
+
+
+@nb.njit(cache=True, nogil=True)
+def run_gradient_episode(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    smoothing: float,
+    hysteresis_db: float,
+    settle_epochs: int,
+) -> tuple[float, bool, int, float, int, float, float]:
+    """One episode of ``gradient`` (``GradientNavigator``), as ``run_python_episode``."""
+    scratch = np.empty((4, table.shape[1]))
+    window = np.empty(p.n_samples)
+    step_m = p.speed_mps * p.window_s
+    state = np.zeros(4)
+    chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        p, table, site, rng, scratch, window
+    )
+    state1_t = t if s == 0 else math.nan
+    reward = 0.0
+    epochs, metres, total_redraws = 0, 0.0, 0
+    while True:
+        gradient_observe(state, a, reward, epochs == 0, smoothing, hysteresis_db)
+        epochs += 1
+        metres += flown
+        total_redraws += redraws
+        if terminated or truncated:
+            break
+        chosen = gradient_choose(
+            state, p.walls, p.cell_m, x, y, step_m, p.stop_rule, p.stop_margin_m,
+            settle_epochs, rng,
+        )  # fmt: skip
+        x, y, t, s, terminated, truncated, a, flown, redraws, mean, reward = _step(
+            p, table, site, rng, scratch, x, y, t, mean, chosen, window
+        )
+        if s == 0 and math.isnan(state1_t):
+            state1_t = t
+    final = math.hypot(x - p.source_x_m, y - p.source_y_m)
+    return t, terminated, epochs, metres, total_redraws, final, state1_t
+
+
+@nb.njit(cache=True, nogil=True)
+def _step(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    scratch: npt.NDArray[np.float64],
+    x: float,
+    y: float,
+    t: float,
+    mean: float,
+    chosen: int,
+    window: npt.NDArray[np.float64],
+) -> tuple[float, float, float, int, bool, bool, int, float, int, float, float]:
+    """``kernel.step`` reordered: (x, y, t, s, terminated, truncated, a, flown, redraws, P̄, r)."""
+    x1, y1, a, flown, redraws, mean1, t1, s, reward, terminated, truncated = step(
+        p, table, site, rng, scratch, x, y, t, mean, chosen, window
+    )
+    return x1, y1, t1, s, terminated, truncated, a, flown, redraws, mean1, reward
+
+
+@nb.njit(cache=True, nogil=True)
+def run_texplore_episode(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    n_states: int,
+    n_trees: int,
+    sample_prob: float,
+    gamma: float,
+    reward_bound_db: float,
+    horizon: float,
+    n_rollouts: int,
+    max_depth: int,
+    uct_lambda: float,
+    refit_every: int,
+    memory: int,
+    split_fraction: float,
+    min_leaf: int,
+) -> tuple[float, bool, int, float, int, float, float]:
+    """One episode of ``texplore`` (``TexploreNavigator``), as ``run_python_episode``.
+
+    ``reward_bound_db`` NaN: R_b from the model's range of rewards times ``horizon``
+    (Σ_(d<D) γ^d, computed by the caller as ``TexploreNavigator.reward_bound`` does).
+    """
+    scratch = np.empty((4, table.shape[1]))
+    window = np.empty(p.n_samples)
+    x_exp = np.zeros((memory, 2), dtype=np.int64)
+    r_exp = np.zeros(memory)
+    ds_exp = np.zeros(memory, dtype=np.int64)
+    member = np.zeros((memory, n_trees), dtype=np.bool_)
+    n_exp = 0
+    reward_model = np.zeros((n_states, N_ACTIONS))
+    next_cdf = np.zeros((n_states, N_ACTIONS, n_states))
+    for s0 in range(n_states):  # the stay model: reward 0, the state does not change
+        for a0 in range(N_ACTIONS):
+            for k in range(s0, n_states):
+                next_cdf[s0, a0, k] = 1.0
+    since_fit = 0
+    s_model = 0
+    chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        p, table, site, rng, scratch, window
+    )
+    state1_t = t if s == 0 else math.nan
+    reward = 0.0
+    epochs, metres, total_redraws = 0, 0.0, 0
+    while True:
+        s_next = 0 if n_states == 1 else s
+        if epochs > 0:  # TexploreNavigator.observe
+            if n_exp == memory:  # forget the oldest experience
+                for i in range(memory - 1):
+                    x_exp[i, 0] = x_exp[i + 1, 0]
+                    x_exp[i, 1] = x_exp[i + 1, 1]
+                    r_exp[i] = r_exp[i + 1]
+                    ds_exp[i] = ds_exp[i + 1]
+                    member[i] = member[i + 1]
+                n_exp -= 1
+            x_exp[n_exp, 0] = s_model
+            x_exp[n_exp, 1] = a
+            r_exp[n_exp] = reward
+            ds_exp[n_exp] = s_next - s_model
+            for j in range(n_trees):
+                member[n_exp, j] = rng.random() < sample_prob
+            n_exp += 1
+            since_fit += 1
+            if since_fit >= refit_every:
+                since_fit = 0
+                texplore_fit(
+                    x_exp, r_exp, ds_exp, member, n_exp, n_states, min_leaf, split_fraction,
+                    rng, reward_model, next_cdf,
+                )  # fmt: skip
+        s_model = s_next
+        epochs += 1
+        metres += flown
+        total_redraws += redraws
+        if terminated or truncated:
+            break
+        if math.isnan(reward_bound_db):  # TexploreNavigator.reward_bound
+            bound = max((reward_model.max() - reward_model.min()) * horizon, 1e-9)
+        else:
+            bound = reward_bound_db
+        q = uct_plan(
+            reward_model, next_cdf, s_model, n_rollouts, max_depth, gamma, bound, uct_lambda,
+            rng,
+        )  # fmt: skip
+        top = q.max() - 1e-12
+        n_best = 0
+        for k in range(N_ACTIONS):
+            if q[k] >= top:
+                n_best += 1
+        pick = 0 if n_best == 1 else int(rng.integers(0, n_best))
+        for k in range(N_ACTIONS):
+            if q[k] >= top:
+                if pick == 0:
+                    chosen = k
+                    break
+                pick -= 1
+        x, y, t, s, terminated, truncated, a, flown, redraws, mean, reward = _step(
+            p, table, site, rng, scratch, x, y, t, mean, chosen, window
+        )
+        if s == 0 and math.isnan(state1_t):
+            state1_t = t
+    final = math.hypot(x - p.source_x_m, y - p.source_y_m)
+    return t, terminated, epochs, metres, total_redraws, final, state1_t
+
+
+# -- bayes -------------------------------------------------------------------------------
+
+# What the compiled Bayesian loop asks Python for (under the GIL, in an objmode block): the
+# geodesic field to a target cell, and the fade statistics' weight and bias for an n_eff.
+# Keyed by an integer the runner passes in; one entry per (navigator record, view).
+_BAYES_HELPERS: dict[int, BayesNavigator] = {}
+_BAYES_KEYS: dict[tuple[BayesAgent, NavigatorView], int] = {}
+
+
+def _bayes_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
+    """``geodesic_field`` of the navigator's plan to ``goal_cell`` (cached, read-only)."""
+    nav = _BAYES_HELPERS[key]
+    return geodesic_field(nav.plan, goal_cell)
+
+
+def _bayes_weight(key: int, n_eff: float) -> npt.NDArray[np.float64]:
+    """[w, bias] of ``BayesNavigator._update`` for n_eff, by its own Python arithmetic."""
+    nav = _BAYES_HELPERS[key]
+    bias, fade_sd = fade_stats_db(nav.view.channel, n_eff)
+    w = 1.0 / (fade_sd**2 + nav.params.model_sigma_db**2)
+    return np.array([w, bias])
+
+
+_READONLY_FIELD = nb.types.Array(nb.types.float64, 1, "C", readonly=True)
+
+
+# Without nogil: the objmode block takes the GIL itself; these run inside the nogil loop.
+@nb.njit(cache=True)
+def _fetch_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
+    with nb.objmode(field=_READONLY_FIELD):
+        field = _bayes_field(key, goal_cell)
+    return field
+
+
+@nb.njit(cache=True)
+def _fetch_weight(key: int, n_eff: float) -> npt.NDArray[np.float64]:
+    with nb.objmode(out="float64[::1]"):
+        out = _bayes_weight(key, n_eff)
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _block_at(
+    block_of_cell: npt.NDArray[np.int64], ny: int, nx: int, cell_m: float, x_m: float, y_m: float
+) -> int:
+    """``BayesNavigator._block_at``."""
+    ix = min(max(int(x_m / cell_m), 0), nx - 1)
+    iy = min(max(int(y_m / cell_m), 0), ny - 1)
+    return block_of_cell[iy * nx + ix]
+
+
+@nb.njit(cache=True, nogil=True)
+def run_bayes_episode(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    key: int,
+    loops: npt.NDArray[np.int64],
+    hx: npt.NDArray[np.float64],
+    hy: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    cell_index: npt.NDArray[np.int64],
+    block_of_cell: npt.NDArray[np.int64],
+    along_m: npt.NDArray[np.float64],
+    lines: npt.NDArray[np.float64],
+    spatial: bool,
+    decorrelation_m: float,
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    lo_dbm: float,
+    hi_dbm: float,
+    revisit_penalty: float,
+) -> tuple[float, bool, int, float, int, float, float]:
+    """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
+    as ``run_python_episode``."""
+    scratch = np.empty((4, table.shape[1]))
+    window = np.empty(p.n_samples)
+    step_m = p.speed_mps * p.window_s
+    ny, nx = p.walls.shape
+    cell_m = p.cell_m
+    n_h = hx.shape[0]
+    s0 = 0.0
+    s1 = np.zeros(n_h)
+    s2 = np.zeros(n_h)
+    visits = np.zeros(n_h + 1, dtype=np.int64)  # index block + 1 (−1: a wall cell)
+    work = np.empty(max(2 * n_h * along_m.shape[0], 4 * n_h))
+    pathloss = np.empty(n_h)
+    log_post = np.empty(n_h)
+    last_n_eff = math.nan
+    weight, bias = 0.0, 0.0
+    goal = cell_index[0]  # a first field, so that the variable has its type
+    field = _fetch_field(key, goal)
+    feasible = np.zeros(8, dtype=np.bool_)
+    ex = np.empty(8)
+    ey = np.empty(8)
+    feasible2 = np.zeros(8, dtype=np.bool_)
+    ex2 = np.empty(8)
+    ey2 = np.empty(8)
+    px = np.empty(8)
+    py = np.empty(8)
+    vals = np.empty(8)
+    reach = np.empty(8)
+    cost = np.empty(8)
+    x_nav, y_nav = p.start_x_m, p.start_y_m
+    chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
+        p, table, site, rng, scratch, window
+    )
+    state1_t = t if s == 0 else math.nan
+    epochs, metres, total_redraws = 0, 0.0, 0
+    while True:
+        # BayesNavigator.observe: fold P̄ into the sufficient statistics, then move.
+        travelled = flown if spatial else step_m
+        n_eff = min(float(p.n_samples), 1.0 + travelled / decorrelation_m)
+        if n_eff != last_n_eff:
+            wb = _fetch_weight(key, n_eff)
+            weight, bias = wb[0], wb[1]
+            last_n_eff = n_eff
+        mean_pathloss_db(
+            loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a], HEADING_UY[a], flown,
+            work, pathloss,
+        )  # fmt: skip
+        s0 += weight
+        for i in range(n_h):
+            resid = mean - (bias - pathloss[i])
+            s1[i] += weight * resid
+            s2[i] += weight * resid * resid
+        x_nav, y_nav = x, y
+        visits[_block_at(block_of_cell, ny, nx, cell_m, x_nav, y_nav) + 1] += 1
+        epochs += 1
+        metres += flown
+        total_redraws += redraws
+        if terminated or truncated:
+            break
+        # BayesNavigator.choose: descend the geodesic field to the MAP hypothesis.
+        log_posterior(
+            loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
+            log_post,
+        )  # fmt: skip
+        target = cell_index[np.argmax(log_post)]
+        if target != goal:
+            field = _fetch_field(key, target)
+            goal = target
+        feasible_moves(
+            p.walls, cell_m, x_nav, y_nav, step_m, p.stop_rule, p.stop_margin_m, feasible, ex, ey
+        )
+        n_ends = 0
+        for h in range(8):
+            if feasible[h]:
+                px[n_ends] = ex[h]
+                py[n_ends] = ey[h]
+                n_ends += 1
+        if n_ends == 0:
+            chosen = int(rng.integers(0, 8))
+        else:
+            field_at(loops, field, ny, nx, cell_m, px, py, n_ends, vals)
+            e = 0
+            for h in range(8):
+                reach[h] = math.inf
+                if feasible[h]:
+                    reach[h] = vals[e]
+                    e += 1
+            px[0] = x_nav
+            py[0] = y_nav
+            field_at(loops, field, ny, nx, cell_m, px, py, 1, vals)
+            if not reach.min() < vals[0] - 0.25 * step_m:
+                for h in range(8):
+                    if not feasible[h]:
+                        continue
+                    feasible_moves(
+                        p.walls, cell_m, ex[h], ey[h], step_m, p.stop_rule, p.stop_margin_m,
+                        feasible2, ex2, ey2,
+                    )  # fmt: skip
+                    n2 = 0
+                    for h2 in range(8):
+                        if feasible2[h2]:
+                            px[n2] = ex2[h2]
+                            py[n2] = ey2[h2]
+                            n2 += 1
+                    if n2 > 0:
+                        field_at(loops, field, ny, nx, cell_m, px, py, n2, vals)
+                        further = vals[:n2].min()
+                        reach[h] = min(reach[h], further)
+            for h in range(8):
+                cost[h] = reach[h]
+                if feasible[h]:
+                    seen = visits[_block_at(block_of_cell, ny, nx, cell_m, ex[h], ey[h]) + 1]
+                    cost[h] += revisit_penalty * step_m * seen
+            top = cost.min() + 1e-9
+            n_best = 0
+            for h in range(8):
+                if cost[h] <= top:
+                    n_best += 1
+            pick = 0 if n_best == 1 else int(rng.integers(0, n_best))
+            for h in range(8):
+                if cost[h] <= top:
+                    if pick == 0:
+                        chosen = h
+                        break
+                    pick -= 1
+        x, y, t, s, terminated, truncated, a, flown, redraws, mean, _ = _step(
+            p, table, site, rng, scratch, x, y, t, mean, chosen, window
+        )
+        if s == 0 and math.isnan(state1_t):
+            state1_t = t
+    final = math.hypot(x - p.source_x_m, y - p.source_y_m)
+    return t, terminated, epochs, metres, total_redraws, final, state1_t
+
+
+def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None:
+    """The compiled loop of a ``BayesAgent`` record (map known, dB average), or None."""
+    view = spec.navigator_view
+    if not agent.map_known or view.channel.average != "db" or not blas_order_holds():
+        return None
+    nav = agent.navigator(view, np.random.default_rng(0))  # its checks; it draws nothing
+    try:  # one helper entry per (record, view), however many batches run the cell
+        key = _BAYES_KEYS.setdefault((agent, view), len(_BAYES_HELPERS))
+    except TypeError:  # an unhashable channel: a fresh entry
+        key = len(_BAYES_HELPERS)
+    _BAYES_HELPERS[key] = nav
+    loops = ufunc_loops()
+    grid = nav.grid
+    hx = np.ascontiguousarray(grid.xy_m[:, 0])
+    hy = np.ascontiguousarray(grid.xy_m[:, 1])
+    lines = np.asarray(nav._lines, dtype=np.float64)
+    spatial = view.channel.fading.domain == "spatial"
+    lo, hi = (float(v) for v in agent.p_tx_range_dbm)
+    return lambda p, table, site, rng: run_bayes_episode(
+        p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
+        grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
+        bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi, float(agent.revisit_penalty),
+    )  # fmt: skip
+
+
+def compiled_runner(spec: EpisodeSpec) -> CompiledRunner | None:
+    """The compiled episode loop of ``spec``'s navigator, or None if it has none (then the
+    batch runs it on ``pyloop``). Only the built-in records themselves, not subclasses: a
+    subclass may make another navigator."""
+    agent = spec.agent
+    if type(agent) is GradientAgent:
+        g = agent
+        return lambda p, table, site, rng: run_gradient_episode(
+            p, table, site, rng, float(g.smoothing), float(g.hysteresis_db),
+            int(g.settle_epochs),
+        )  # fmt: skip
+    if type(agent) is TexploreAgent:
+        tx = agent
+        bound = math.nan if tx.reward_bound_db is None else float(tx.reward_bound_db)
+        horizon = sum(tx.gamma**d for d in range(int(tx.max_depth)))
+        return lambda p, table, site, rng: run_texplore_episode(
+            p, table, site, rng, int(tx.n_states), int(tx.n_trees), float(tx.sample_prob),
+            float(tx.gamma), bound, float(horizon), int(tx.n_rollouts), int(tx.max_depth),
+            float(tx.uct_lambda), int(tx.refit_every), int(tx.memory),
+            float(tx.split_fraction), int(tx.min_leaf),
+        )  # fmt: skip
+    if type(agent) is BayesAgent:
+        return _bayes_runner(spec, agent)
+    return None
