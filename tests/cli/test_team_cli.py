@@ -115,3 +115,34 @@ def test_team_compare_writes_a_table_per_cell(tmp_path: Path) -> None:
     again = run_main(["compare", "--out", str(out), "--maps", "toy", "--agents", "gradient",
                       "--uavs", "2", "--resume"])  # fmt: skip
     assert "--resume" in assert_one_line_error(again)
+
+
+def test_team_run_flies_bayes_team_by_name(tmp_path: Path) -> None:
+    team, copies = tmp_path / "team.csv", tmp_path / "copies.csv"
+    args = ["run", "--map", "toy", "--t-max-s", "200", "--workers", "1", "--episodes", "3",
+            "--uavs", "3", "--sources", "2"]  # fmt: skip
+    shared = run_main([*args, "--agent", "bayes-team", "--out", str(team)])
+    assert shared.code == 0, shared.text
+    assert "bayes-team × 3 UAVs" in shared.out
+    assert run_main([*args, "--agent", "bayes", "--out", str(copies)]).code == 0
+    # the same missions (sources, oracle) flown by another team navigator
+    assert [r["oracle_time_s"] for r in _rows(team)] == [r["oracle_time_s"] for r in _rows(copies)]
+    assert [r["time_s"] for r in _rows(team)] != [r["time_s"] for r in _rows(copies)]
+
+
+def test_team_run_bayes_team_alone_is_bayes(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    args = ["run", "--map", "toy", "--t-max-s", "200", "--workers", "1", "--episodes", "3"]
+    assert run_main([*args, "--agent", "bayes", "--out", str(a)]).code == 0
+    assert run_main([*args, "--agent", "bayes-team", "--out", str(b)]).code == 0
+    ra, rb = _rows(a), _rows(b)
+    keys = [k for k in ra[0] if k not in ("agent", "navigator")]
+    assert [[r[k] for k in keys] for r in ra] == [[r[k] for k in keys] for r in rb]
+
+
+def test_median_ci_text_says_when_there_is_no_interval() -> None:
+    from rfseek.cli._team import median_ci_text
+
+    assert median_ci_text(-float("inf"), float("inf")) == "95 % CI needs ≥ 6 episodes"
+    assert median_ci_text(10.0, float("inf")) == "95 % CI 10.0 s–> T_max"
+    assert median_ci_text(10.0, 12.5) == "95 % CI 10.0 s–12.5 s"

@@ -2,8 +2,11 @@
 
 The tabular learners run inside the compiled episode loop; ``texplore``, ``gradient``,
 ``bayes``, ``bayes-ptx``, ``bayes-robust`` and the map-free ``bayes-nomap`` and
-``bayes-robust-nomap`` are ``PythonAgent`` records run by ``rfseek.engine.pyloop`` on the
-same epoch kernel. All of them produce the same per-episode record.
+``bayes-robust-nomap`` are ``PythonAgent`` records on the same epoch kernel: the built-in
+``gradient``, ``texplore(-table1)`` and ``bayes(-ptx)`` in their compiled episode loops
+(``rfseek.engine.navloop``, bit-identical), the others in ``rfseek.engine.pyloop``. All of
+them produce the same per-episode record. ``bayes-team`` is a team navigator (``--uavs K``,
+``agents/team_base.py``); flown alone it is ``bayes``.
 
 Your own navigators come in by ``agents/plugins.py`` (docs/model.md §4.10): a
 ``package.module:factory`` spec, an installed package's entry point in the group
@@ -16,6 +19,7 @@ from __future__ import annotations
 from .base import PythonAgent
 from .bayes import BayesAgent
 from .bayes_robust import RobustBayesAgent
+from .bayes_team import BayesTeamAgent
 from .gradient import GradientAgent
 from .plugins import PluginAgent, plugin_names, register_builtins, resolve_agent
 from .tabular import N_ACTIONS, TABLE1_EDGES_DBM, TabularAgent
@@ -23,7 +27,15 @@ from .texplore import TexploreAgent
 from .view import NavigatorView, WallGrid
 
 # A navigator's record: the compiled learners' or any Python navigator's (plugins included).
-Agent = TabularAgent | BayesAgent | RobustBayesAgent | GradientAgent | TexploreAgent | PythonAgent
+Agent = (
+    TabularAgent
+    | BayesAgent
+    | RobustBayesAgent
+    | BayesTeamAgent
+    | GradientAgent
+    | TexploreAgent
+    | PythonAgent
+)
 
 AGENTS: dict[str, Agent] = {
     "q-varying": TabularAgent(learning_rate="varying"),
@@ -38,6 +50,9 @@ AGENTS: dict[str, Agent] = {
     "bayes-robust": RobustBayesAgent(),
     "bayes-nomap": BayesAgent(map_known=False),
     "bayes-robust-nomap": RobustBayesAgent(map_known=False),
+    # A team navigator (docs/model.md §4.12): one shared posterior per source for --uavs K;
+    # flown alone it is `bayes`.
+    "bayes-team": BayesTeamAgent(),
 }
 register_builtins(AGENTS)  # the names agents/plugins.py resolves first (built-ins win)
 
@@ -59,6 +74,7 @@ __all__ = [
     "TABLE1_EDGES_DBM",
     "Agent",
     "BayesAgent",
+    "BayesTeamAgent",
     "GradientAgent",
     "NavigatorView",
     "PluginAgent",

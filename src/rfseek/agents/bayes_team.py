@@ -69,6 +69,7 @@ if TYPE_CHECKING:
     from rfseek.radio import Channel
     from rfseek.world.distance import WallsGrid
 
+    from .base import Navigator
     from .team_base import TeamEpochResult, TeamView
     from .view import NavigatorView
 
@@ -336,6 +337,21 @@ class BayesTeamAgent:
     def label(self) -> str:
         """Short name: the registry name."""
         return "bayes-team"
+
+    def navigator(self, view: NavigatorView, rng: np.random.Generator) -> Navigator:
+        """Flown alone (one UAV, one source): ``bayes`` with the same filter parameters, which
+        is what the team filter reduces to (tests/agents/test_bayes_team.py)."""
+        return self.single().navigator(view, rng)
+
+    def single(self) -> BayesAgent:
+        """The one-UAV navigator this team filter reduces to: ``bayes`` with its parameters."""
+        return BayesAgent(
+            grid_m=self.grid_m,
+            decorrelation_wavelengths=self.decorrelation_wavelengths,
+            model_sigma_db=self.model_sigma_db,
+            path_points=self.path_points,
+            revisit_penalty=self.revisit_penalty,
+        )
 
     def team_navigator(self, view: TeamView, rng: np.random.Generator) -> BayesTeamNavigator:
         """A fresh team with a uniform prior per source over the free space."""

@@ -102,6 +102,18 @@ def team_summary(result: TeamBatchResult) -> TeamSummary:
     )  # fmt: skip
 
 
+def median_ci_text(low_s: float, high_s: float) -> str:
+    """The median's 95 % interval as a table shows it: its order-statistic bounds, or why there
+    is none (below 6 episodes no order statistic lies below the median at 95 %)."""
+    if math.isnan(low_s) or low_s == -math.inf:
+        return "95 % CI needs ≥ 6 episodes"
+
+    def fmt(v: float) -> str:
+        return "> T_max" if v == math.inf else f"{v:.1f} s"
+
+    return f"95 % CI {fmt(low_s)}–{fmt(high_s)}"
+
+
 def team_table(summary: TeamSummary, title: str) -> Table:
     """A rich table of one team cell's summary."""
 
@@ -116,8 +128,8 @@ def team_table(summary: TeamSummary, title: str) -> Table:
     )
     table.add_row(
         "median mission time (all)",
-        f"{fmt(summary.median_time_s)} (95 % CI {fmt(summary.median_time_ci_low_s)}–"
-        f"{fmt(summary.median_time_ci_high_s)})",
+        f"{fmt(summary.median_time_s)} "
+        f"({median_ci_text(summary.median_time_ci_low_s, summary.median_time_ci_high_s)})",
     )
     table.add_row("median team oracle", fmt(summary.median_oracle_time_s))
     ratio = summary.median_ratio

@@ -28,6 +28,7 @@ from ._app import app
 from ._outputs import ForceOpt
 from ._team import (
     is_team,
+    median_ci_text,
     team_config,
     team_spec,
     team_summary,
@@ -73,8 +74,8 @@ def summary_table(summary: Summary, title: str) -> Table:
     )
     table.add_row(
         "median time (all)",
-        f"{fmt(summary.median_time_s)} (95 % CI {fmt(summary.median_time_ci_low_s)}–"
-        f"{fmt(summary.median_time_ci_high_s)})",
+        f"{fmt(summary.median_time_s)} "
+        f"({median_ci_text(summary.median_time_ci_low_s, summary.median_time_ci_high_s)})",
     )
     table.add_row("oracle time", fmt(summary.oracle_time_s))
     table.add_row("mean ratio to oracle", f"{summary.mean_ratio:.2f}×")

@@ -302,9 +302,12 @@ class TeamSpec:
 
     @property
     def team_agent(self) -> TeamAgent:
-        """The team navigator (default: K independent copies of the episode's navigator)."""
+        """The team navigator: ``agent``, else the episode's navigator if it is a team navigator
+        (``bayes-team``), else K independent copies of it."""
         if self.agent is not None:
             return self.agent
+        if isinstance(self.episode.agent, TeamAgent):  # bayes-team named as the navigator
+            return self.episode.agent
         from rfseek.agents.team import IndependentTeam
 
         return IndependentTeam(self.episode.agent)
