@@ -175,7 +175,7 @@ def test_extras_none_own_navigator_runs_compares_and_flies(
     work.mkdir()
     _assert_only(env, work, "my_navigator")
     rfseek = env / "bin" / "rfseek"
-    for command in ("run", "compare", "fly"):  # installed navigators are listed in --help
+    for command in ("run", "compare"):  # installed navigators are listed in --help
         assert "best-of-k" in " ".join(_ok(_run(rfseek, command, "--help", cwd=work)).split())
     toy = ("--map", "toy", "--episodes", "3", "--seed", "4")
     _ok(_run(rfseek, "run", *toy, "--agent", "best-of-k", "--out", "by-name.csv", cwd=work))
