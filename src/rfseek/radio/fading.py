@@ -28,9 +28,13 @@ import math
 import warnings
 from dataclasses import dataclass
 
+import llvmlite.ir as llvm_ir
 import numba as nb
 import numpy as np
 import numpy.typing as npt
+from numba.core import cgutils
+from numba.core import types as nb_types
+from numba.extending import intrinsic
 
 from rfseek.errors import ConfigError, check_choice, check_finite, check_nonnegative
 from rfseek.errors import check_positive as _check_positive
@@ -319,3 +323,110 @@ def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> fl
         sr += re[m]
         si += im[m]
     return sr * sr + si * si
+
+
+# --- The fused rotation of the paper's N = 32 waves ----------------------------------------
+#
+# ``rotate_and_power`` is a compiled call per sample: numba does not inline it, and the call
+# (four arrays passed by value, the aliasing checks of its vectorised loop) costs more than its
+# 32 complex rotations. For a table of exactly FUSED_WAVES waves the sensor instead emits the
+# rotation into its own loop (the intrinsics below), with the very arithmetic the vectorised
+# ``rotate_and_power`` performs, so every |h|² is bit for bit the same (tests/radio):
+#
+#   re' = fma(re, rot_re, −(im·rot_im)),  im' = fma(re, rot_im, im·rot_re)   (per wave)
+#   lane j = 0..7:  s_j = ((w_j + w_{8+j}) + w_{16+j}) + w_{24+j}            (re and im apart)
+#   Σ = ((s_0 + s_4) + (s_2 + s_6)) + ((s_1 + s_5) + (s_3 + s_7)),  |h|² = fma(Σ_im, Σ_im, Σ_re²)
+#
+# (LLVM's vectorisation of the reassociated loop: 4-wide vectors, two per trip, reduced by
+# halves). No fast-math flag is involved: the order is written out. ``rotate32_powers8`` keeps
+# the phasors in registers over eight samples, loading and storing them once.
+
+FUSED_WAVES = 32  # the table width the fused kernels are written for: N = 32, no LOS wave
+FUSED_STEPS = 8  # samples per call of rotate32_powers8
+# Pure Python (NUMBA_DISABLE_JIT=1) has no intrinsics: the sensor then takes the general loop.
+FUSED = not nb.config.DISABLE_JIT
+
+_LANES = 8
+_BLOCKS = FUSED_WAVES // _LANES
+
+
+def _phasor_rows(*arrays: nb_types.Type) -> bool:
+    """The intrinsics' argument check: four 1-d C-contiguous float64 arrays."""
+    return all(
+        isinstance(a, nb_types.Array) and a.ndim == 1 and a.layout == "C" and a.dtype == nb_types.float64
+        for a in arrays
+    )
+
+
+def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[no-untyped-def]
+    """LLVM IR of ``steps`` rotations of 32 phasors; returns the |h|² of each step."""
+    f64 = llvm_ir.DoubleType()
+    vec = llvm_ir.VectorType(f64, _LANES)
+    i32, i64 = llvm_ir.IntType(32), llvm_ir.IntType(64)
+    fma_vec = cgutils.get_or_insert_function(
+        builder.module, llvm_ir.FunctionType(vec, [vec, vec, vec]), "llvm.fma.v8f64"
+    )
+    fma_f64 = cgutils.get_or_insert_function(
+        builder.module, llvm_ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64"
+    )
+    blocks = []
+    for ty, value in zip(signature.args, args, strict=True):
+        data = builder.bitcast(context.make_array(ty)(context, builder, value).data, vec.as_pointer())
+        blocks.append([builder.gep(data, [llvm_ir.Constant(i64, t)]) for t in range(_BLOCKS)])
+    re, im, rot_re, rot_im = ([builder.load(ptr, align=8) for ptr in row] for row in blocks)
+
+    def take(v, lanes):  # type: ignore[no-untyped-def]
+        mask = llvm_ir.Constant(llvm_ir.VectorType(i32, len(lanes)), lanes)
+        return builder.shuffle_vector(v, v, mask)
+
+    def lane_sum(v):  # type: ignore[no-untyped-def]
+        half = builder.fadd(take(v, [0, 1, 2, 3]), take(v, [4, 5, 6, 7]))
+        quarter = builder.fadd(take(half, [0, 1]), take(half, [2, 3]))
+        first = builder.extract_element(quarter, llvm_ir.Constant(i32, 0))
+        second = builder.extract_element(quarter, llvm_ir.Constant(i32, 1))
+        return builder.fadd(second, first)
+
+    powers = []
+    for _ in range(steps):
+        sum_re = sum_im = None
+        for t in range(_BLOCKS):
+            a, b, c, d = re[t], im[t], rot_re[t], rot_im[t]
+            re[t] = builder.call(fma_vec, [a, c, builder.fneg(builder.fmul(b, d))])
+            im[t] = builder.call(fma_vec, [a, d, builder.fmul(b, c)])
+            sum_re = re[t] if sum_re is None else builder.fadd(sum_re, re[t])
+            sum_im = im[t] if sum_im is None else builder.fadd(sum_im, im[t])
+        sr, si = lane_sum(sum_re), lane_sum(sum_im)
+        powers.append(builder.call(fma_f64, [si, si, builder.fmul(sr, sr)]))
+    for t in range(_BLOCKS):
+        builder.store(re[t], blocks[0][t], align=8)
+        builder.store(im[t], blocks[1][t], align=8)
+    return powers
+
+
+@intrinsic
+def rotate32_power(typingctx, re, im, rot_re, rot_im):  # type: ignore[no-untyped-def]
+    """``rotate_and_power`` for exactly 32 waves, inlined into the caller (bit for bit).
+
+    The caller guarantees 32 elements per array (nothing is checked at run time)."""
+    if not _phasor_rows(re, im, rot_re, rot_im):
+        return None
+    sig = nb_types.float64(re, im, rot_re, rot_im)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return _emit_rotations(context, builder, signature, args, 1)[0]
+
+    return sig, codegen
+
+
+@intrinsic
+def rotate32_powers8(typingctx, re, im, rot_re, rot_im):  # type: ignore[no-untyped-def]
+    """Eight ``rotate32_power`` steps, the phasors held in registers: the eight |h|²."""
+    if not _phasor_rows(re, im, rot_re, rot_im):
+        return None
+    sig = nb_types.UniTuple(nb_types.float64, FUSED_STEPS)(re, im, rot_re, rot_im)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        powers = _emit_rotations(context, builder, signature, args, FUSED_STEPS)
+        return context.make_tuple(builder, signature.return_type, powers)
+
+    return sig, codegen

@@ -16,7 +16,18 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .fading import anchor_phasors, phasor_power, rotate_and_power, rotate_and_sum, step_rotors
+from .fading import (
+    FUSED,
+    FUSED_STEPS,
+    FUSED_WAVES,
+    anchor_phasors,
+    phasor_power,
+    rotate32_power,
+    rotate32_powers8,
+    rotate_and_power,
+    rotate_and_sum,
+    step_rotors,
+)
 from .pathloss import pathloss_db_from_d2
 from .shadowing import node_pair, renormalised_bilinear
 from .site import Site, cell_run, node_run, run_cap
@@ -79,6 +90,40 @@ def _second_line_region(lines: npt.NDArray[np.float64]) -> tuple[float, bool]:
         # a1 + b1·L = a2 + b2·L at L = (a2 − a1)/(b1 − b2), L = log10(d²).
         return 10.0 ** ((a2 - a1) / (b1 - b2)), b2 > b1
     return (0.0 if a2 > a1 else math.inf), True
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _leg_sums(
+    sums: tuple[int, float, float, float, int, float, float, float, float, float],
+    power: float,
+    d2: float,
+    d2_min: float,
+    d2_cross: float,
+    second_above: bool,
+    linear: bool,
+    exp1: float,
+    exp2: float,
+) -> tuple[int, float, float, float, int, float, float, float, float, float]:
+    """Fold one sample of ``sense_leg`` (no site), |h|² = ``power`` at squared distance ``d2``
+    [m²], into ``sums`` = (n1, Π1 d², its log10, Σ1 linear, n2, Π2 d², its log10, Σ2 linear,
+    Π |h|², its log10). Scalars only: an array argument would cost reference counting."""
+    n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p = sums
+    d2 = max(d2, d2_min)
+    on_second = d2 > d2_cross if second_above else d2 < d2_cross
+    if linear:
+        if on_second:
+            lin2 += power * d2**exp2
+        else:
+            lin1 += power * d2**exp1
+    else:
+        prod_p, log_p = _fold_in(prod_p, log_p, power)
+        if on_second:
+            n2 += 1
+            prod2, log2 = _fold_in(prod2, log2, d2)
+        else:
+            n1 += 1
+            prod1, log1 = _fold_in(prod1, log1, d2)
+    return n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p
 
 
 @nb.njit(cache=True, nogil=True)
@@ -152,15 +197,33 @@ def sense_leg(
     store = out.shape[0] >= out_offset + n
     d2_min = lines[4]
     d2_cross, second_above = _second_line_region(lines)
-    # Line k = 1, 2: samples on it, Π d² (and its folded log10), or Σ |h|²·(d²)^(−b_k/10).
-    n1, prod1, log1, lin1 = 0, 1.0, 0.0, 0.0
-    n2, prod2, log2, lin2 = 0, 1.0, 0.0, 0.0
     exp1, exp2 = -lines[1] / 10.0, -lines[3] / 10.0
-    prod_p, log_p = 1.0, 0.0  # Π |h|² and its folded log10
-    for i in range(n):
+    # Line k = 1, 2: samples on it, Π d² (and its folded log10), or Σ |h|²·(d²)^(−b_k/10);
+    # then Π |h|² and its folded log10 (_leg_sums).
+    sums = (0, 1.0, 0.0, 0.0, 0, 1.0, 0.0, 0.0, 1.0, 0.0)
+    # The paper's table (32 waves, no LOS): the fused rotation, eight samples a call, then one
+    # at a time for the rest; bit for bit rotate_and_power (radio/fading.py).
+    fused = FUSED and generator == 1 and re.shape[0] == FUSED_WAVES
+    n_fused = n - n % FUSED_STEPS if fused else 0
+    for i0 in range(0, n_fused, FUSED_STEPS):
+        powers = rotate32_powers8(re, im, rot_re, rot_im)
+        for k in range(FUSED_STEPS):
+            x += dx
+            y += dy
+            power = max(powers[k], POWER_FLOOR)
+            ddx = x - source_x
+            ddy = y - source_y
+            d2 = ddx * ddx + ddy * ddy
+            if store:
+                sample = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
+                out[out_offset + i0 + k] = sample
+            sums = _leg_sums(sums, power, d2, d2_min, d2_cross, second_above, linear, exp1, exp2)
+    for i in range(n_fused, n):
         x += dx
         y += dy
-        if generator == 0:
+        if fused:
+            power = rotate32_power(re, im, rot_re, rot_im)
+        elif generator == 0:
             power = 1.0
         else:
             power = rotate_and_power(re, im, rot_re, rot_im)
@@ -173,21 +236,8 @@ def sense_leg(
         if store:
             sample = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
             out[out_offset + i] = sample
-        d2 = max(d2, d2_min)
-        on_second = d2 > d2_cross if second_above else d2 < d2_cross
-        if linear:
-            if on_second:
-                lin2 += power * d2**exp2
-            else:
-                lin1 += power * d2**exp1
-        else:
-            prod_p, log_p = _fold_in(prod_p, log_p, power)
-            if on_second:
-                n2 += 1
-                prod2, log2 = _fold_in(prod2, log2, d2)
-            else:
-                n1 += 1
-                prod1, log1 = _fold_in(prod1, log1, d2)
+        sums = _leg_sums(sums, power, d2, d2_min, d2_cross, second_above, linear, exp1, exp2)
+    n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p = sums
     if linear:
         acc = 0.0
         if n > 0:
