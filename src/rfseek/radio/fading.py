@@ -359,7 +359,8 @@ def _phasor_rows(*arrays: nb_types.Type) -> bool:
 
 
 def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[no-untyped-def]
-    """LLVM IR of ``steps`` rotations of 32 phasors; returns the |h|² of each step."""
+    """LLVM IR of ``steps`` (1 or 8) rotations of 32 phasors; returns each step's |h|²."""
+    assert steps in (1, _LANES)
     f64 = llvm_ir.DoubleType()
     vec = llvm_ir.VectorType(f64, _LANES)
     i32, i64 = llvm_ir.IntType(32), llvm_ir.IntType(64)
@@ -375,18 +376,45 @@ def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[n
         blocks.append([builder.gep(data, [llvm_ir.Constant(i64, t)]) for t in range(_BLOCKS)])
     re, im, rot_re, rot_im = ([builder.load(ptr, align=8) for ptr in row] for row in blocks)
 
-    def take(v, lanes):  # type: ignore[no-untyped-def]
+    def take(v, w, lanes):  # type: ignore[no-untyped-def]
         mask = llvm_ir.Constant(llvm_ir.VectorType(i32, len(lanes)), lanes)
-        return builder.shuffle_vector(v, v, mask)
+        return builder.shuffle_vector(v, w, mask)
 
-    def lane_sum(v):  # type: ignore[no-untyped-def]
-        half = builder.fadd(take(v, [0, 1, 2, 3]), take(v, [4, 5, 6, 7]))
-        quarter = builder.fadd(take(half, [0, 1]), take(half, [2, 3]))
-        first = builder.extract_element(quarter, llvm_ir.Constant(i32, 0))
-        second = builder.extract_element(quarter, llvm_ir.Constant(i32, 1))
-        return builder.fadd(second, first)
+    def lane_sums(sums):  # type: ignore[no-untyped-def]
+        """Each vector's lane sum in the tree order of the header, eight vectors at a time
+        side by side (each level pairs two vectors' halves in one add); one sum alone for
+        a single step."""
+        if len(sums) == 1:
+            v = sums[0]
+            half = builder.fadd(take(v, v, [0, 1, 2, 3]), take(v, v, [4, 5, 6, 7]))
+            quarter = builder.fadd(take(half, half, [0, 1]), take(half, half, [2, 3]))
+            first = builder.extract_element(quarter, llvm_ir.Constant(i32, 0))
+            second = builder.extract_element(quarter, llvm_ir.Constant(i32, 1))
+            return [builder.fadd(second, first)]
+        # Level 1: s_j + s_{j+4} of vectors 2p and 2p+1 in one vector (lanes 0-3 and 4-7).
+        halves = [
+            builder.fadd(
+                take(sums[2 * p], sums[2 * p + 1], [0, 1, 2, 3, 8, 9, 10, 11]),
+                take(sums[2 * p], sums[2 * p + 1], [4, 5, 6, 7, 12, 13, 14, 15]),
+            )
+            for p in range(4)
+        ]
+        # Level 2: (s_0 + s_4) + (s_2 + s_6) and (s_1 + s_5) + (s_3 + s_7), four vectors.
+        quarters = [
+            builder.fadd(
+                take(halves[2 * p], halves[2 * p + 1], [0, 1, 4, 5, 8, 9, 12, 13]),
+                take(halves[2 * p], halves[2 * p + 1], [2, 3, 6, 7, 10, 11, 14, 15]),
+            )
+            for p in range(2)
+        ]
+        # Level 3: the two quarter sums of each of the eight vectors.
+        total = builder.fadd(
+            take(quarters[0], quarters[1], [1, 3, 5, 7, 9, 11, 13, 15]),
+            take(quarters[0], quarters[1], [0, 2, 4, 6, 8, 10, 12, 14]),
+        )
+        return [builder.extract_element(total, llvm_ir.Constant(i32, k)) for k in range(_LANES)]
 
-    powers = []
+    sums_re, sums_im = [], []
     for _ in range(steps):
         sum_re = sum_im = None
         for t in range(_BLOCKS):
@@ -395,8 +423,12 @@ def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[n
             im[t] = builder.call(fma_vec, [a, d, builder.fmul(b, c)])
             sum_re = re[t] if sum_re is None else builder.fadd(sum_re, re[t])
             sum_im = im[t] if sum_im is None else builder.fadd(sum_im, im[t])
-        sr, si = lane_sum(sum_re), lane_sum(sum_im)
-        powers.append(builder.call(fma_f64, [si, si, builder.fmul(sr, sr)]))
+        sums_re.append(sum_re)
+        sums_im.append(sum_im)
+    powers = [
+        builder.call(fma_f64, [si, si, builder.fmul(sr, sr)])
+        for sr, si in zip(lane_sums(sums_re), lane_sums(sums_im), strict=True)
+    ]
     for t in range(_BLOCKS):
         builder.store(re[t], blocks[0][t], align=8)
         builder.store(im[t], blocks[1][t], align=8)
