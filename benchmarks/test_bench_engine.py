@@ -3,6 +3,9 @@
 Run: ``make bench`` (or ``python -m pytest benchmarks/test_bench_engine.py --benchmark-only
 -p no:xdist``). Numbers land in ``extra_info``; they are measurements, not assertions,
 except the memory and first-call bounds of issue 4, checked here rather than in unit tests.
+Issue 15's targets are recorded beside each figure with the figure before the work (README,
+Performance): ``test_bench_engine_issue15_targets``, ``test_bench_engine_roofline`` and
+``test_bench_engine_paper_reproduction_short``.
 """
 
 from __future__ import annotations
@@ -20,9 +23,18 @@ import pytest
 
 from rfseek.agents import make_agent
 from rfseek.engine import EpisodeSpec, default_workers, run_batch
+from rfseek.engine.bench import measure
 from rfseek.world import builtin_map
 
 ISSUE_PYTHON_REFERENCE_PER_S = 1e5  # the issue's plain-Python figure [samples/s]
+# Issue 15 (item 1) and the figures before it, idle 2-core reference VM, 2026-12-15.
+TARGET_ONE_CORE_PER_S = 6e7
+TARGET_TWO_CORE_SPEEDUP = 1.9
+TARGET_PAPER_WALL_S = 90.0
+BEFORE_ONE_CORE_PER_S = 3.25e7  # rfseek bench --episodes 400: 3.2–3.3e7
+BEFORE_TWO_CORES_PER_S = 6.0e7  # 5.9–6.1e7 (1.91×)
+BEFORE_PAPER_WALL_S = 224.0  # rfseek reproduce --preset paper: 3 min 44 s
+BEFORE_CYCLES_PER_SAMPLE = 112.0  # 32 ns per sample in the engine at the calibrated 3.5 GHz
 SPEC = EpisodeSpec(plan=builtin_map("office-120x75"), agent=make_agent("q-varying"))
 
 
@@ -112,3 +124,72 @@ def test_bench_engine_first_call_compiles_under_15_s(benchmark) -> None:  # type
     cold = benchmark.pedantic(first_call, rounds=1)
     benchmark.extra_info.update(first_call_s=cold)
     assert cold < 15.0
+
+
+def test_bench_engine_issue15_targets(benchmark) -> None:  # type: ignore[no-untyped-def]
+    """One core and all cores on the same batch size per worker, the ratio, and the targets."""
+    per_worker = 200
+    one = measure(SPEC, per_worker, 1)
+    workers = default_workers()
+    result = benchmark.pedantic(
+        measure, args=(SPEC, per_worker * workers, workers), rounds=1, iterations=1
+    )
+    benchmark.extra_info.update(
+        one_core_samples_per_s=one.samples_per_s,
+        one_core_before=BEFORE_ONE_CORE_PER_S,
+        one_core_target=TARGET_ONE_CORE_PER_S,
+        one_core_met=one.samples_per_s >= TARGET_ONE_CORE_PER_S,
+        workers=workers,
+        all_cores_samples_per_s=result.samples_per_s,
+        all_cores_before=BEFORE_TWO_CORES_PER_S,
+        speedup=result.samples_per_s / one.samples_per_s,
+        speedup_target=TARGET_TWO_CORE_SPEEDUP,
+        speedup_met=result.samples_per_s / one.samples_per_s >= TARGET_TWO_CORE_SPEEDUP,
+    )
+
+
+def test_bench_engine_roofline(benchmark) -> None:  # type: ignore[no-untyped-def]
+    """Cycles per RSS sample of the paper's sensor against its arithmetic bounds (README)."""
+    sys.path.insert(0, os.path.dirname(__file__))
+    import _roofline as roof
+
+    hz, fma_per_cycle = roof.calibrate()
+    window_ns, anchor_ns = benchmark.pedantic(roof.sensor_ns_per_sample, rounds=1, iterations=1)
+    run_batch(SPEC, 2, seed=0, workers=1)
+    t0 = time.thread_time()
+    result = run_batch(SPEC, 40, seed=5, workers=1)
+    engine_ns = (time.thread_time() - t0) / (int(result.epochs.sum()) * SPEC.n_samples) * 1e9
+    benchmark.extra_info.update(
+        clock_ghz=hz / 1e9,
+        zmm_fma_per_cycle=fma_per_cycle,
+        flops_per_sample=roof.FLOPS_PER_SAMPLE,
+        throughput_bound_cycles=roof.THROUGHPUT_BOUND_CYCLES,
+        latency_bound_cycles=roof.LATENCY_BOUND_CYCLES,
+        sensor_cycles_per_sample=window_ns * hz / 1e9,
+        anchoring_cycles_per_sample=anchor_ns * hz / 1e9,
+        engine_cycles_per_sample=engine_ns * hz / 1e9,
+        engine_cycles_before=BEFORE_CYCLES_PER_SAMPLE,
+    )
+
+
+def test_bench_engine_paper_reproduction_short(benchmark) -> None:  # type: ignore[no-untyped-def]
+    """The paper preset at 50 episodes per cell on all cores (1/20 of the work), extrapolated."""
+
+    def reproduce() -> float:
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-c", "from rfseek.cli import main; main()", "reproduce",
+                 "--preset", "paper",
+                 "--episodes", "50", "--out", os.path.join(out, "r")],
+                check=True, capture_output=True,
+            )  # fmt: skip
+            return time.perf_counter() - t0
+
+    wall = benchmark.pedantic(reproduce, rounds=1, iterations=1)
+    benchmark.extra_info.update(
+        wall_s=wall,
+        paper_wall_s_extrapolated=wall * 20,
+        paper_wall_before_s=BEFORE_PAPER_WALL_S,
+        paper_wall_target_s=TARGET_PAPER_WALL_S,
+    )

@@ -26,13 +26,16 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import llvmlite.ir as llvm_ir
 import numba as nb
 import numpy as np
 import numpy.typing as npt
 from numba.core import cgutils
+from numba.core import config as nb_config
 from numba.core import types as nb_types
 from numba.extending import intrinsic
 
@@ -344,7 +347,7 @@ def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> fl
 FUSED_WAVES = 32  # the table width the fused kernels are written for: N = 32, no LOS wave
 FUSED_STEPS = 8  # samples per call of rotate32_powers8
 # Pure Python (NUMBA_DISABLE_JIT=1) has no intrinsics: the sensor then takes the general loop.
-FUSED = not nb.config.DISABLE_JIT
+FUSED = not getattr(nb_config, "DISABLE_JIT", 0)
 
 _LANES = 8
 _BLOCKS = FUSED_WAVES // _LANES
@@ -353,12 +356,15 @@ _BLOCKS = FUSED_WAVES // _LANES
 def _phasor_rows(*arrays: nb_types.Type) -> bool:
     """The intrinsics' argument check: four 1-d C-contiguous float64 arrays."""
     return all(
-        isinstance(a, nb_types.Array) and a.ndim == 1 and a.layout == "C" and a.dtype == nb_types.float64
+        isinstance(a, nb_types.Array)
+        and a.ndim == 1
+        and a.layout == "C"
+        and a.dtype == nb_types.float64
         for a in arrays
     )
 
 
-def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[no-untyped-def]
+def _emit_rotations(context, builder, signature, args, steps):
     """LLVM IR of ``steps`` (1 or 8) rotations of 32 phasors; returns each step's |h|²."""
     assert steps in (1, _LANES)
     f64 = llvm_ir.DoubleType()
@@ -372,15 +378,17 @@ def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[n
     )
     blocks = []
     for ty, value in zip(signature.args, args, strict=True):
-        data = builder.bitcast(context.make_array(ty)(context, builder, value).data, vec.as_pointer())
+        data = builder.bitcast(
+            context.make_array(ty)(context, builder, value).data, vec.as_pointer()
+        )
         blocks.append([builder.gep(data, [llvm_ir.Constant(i64, t)]) for t in range(_BLOCKS)])
     re, im, rot_re, rot_im = ([builder.load(ptr, align=8) for ptr in row] for row in blocks)
 
-    def take(v, w, lanes):  # type: ignore[no-untyped-def]
+    def take(v, w, lanes):
         mask = llvm_ir.Constant(llvm_ir.VectorType(i32, len(lanes)), lanes)
         return builder.shuffle_vector(v, w, mask)
 
-    def lane_sums(sums):  # type: ignore[no-untyped-def]
+    def lane_sums(sums):
         """Each vector's lane sum in the tree order of the header, eight vectors at a time
         side by side (each level pairs two vectors' halves in one add); one sum alone for
         a single step."""
@@ -436,7 +444,7 @@ def _emit_rotations(context, builder, signature, args, steps):  # type: ignore[n
 
 
 @intrinsic
-def rotate32_power(typingctx, re, im, rot_re, rot_im):  # type: ignore[no-untyped-def]
+def _rotate32_power(typingctx, re, im, rot_re, rot_im):
     """``rotate_and_power`` for exactly 32 waves, inlined into the caller (bit for bit).
 
     The caller guarantees 32 elements per array (nothing is checked at run time)."""
@@ -444,21 +452,29 @@ def rotate32_power(typingctx, re, im, rot_re, rot_im):  # type: ignore[no-untype
         return None
     sig = nb_types.float64(re, im, rot_re, rot_im)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         return _emit_rotations(context, builder, signature, args, 1)[0]
 
     return sig, codegen
 
 
 @intrinsic
-def rotate32_powers8(typingctx, re, im, rot_re, rot_im):  # type: ignore[no-untyped-def]
+def _rotate32_powers8(typingctx, re, im, rot_re, rot_im):
     """Eight ``rotate32_power`` steps, the phasors held in registers: the eight |h|²."""
     if not _phasor_rows(re, im, rot_re, rot_im):
         return None
     sig = nb_types.UniTuple(nb_types.float64, FUSED_STEPS)(re, im, rot_re, rot_im)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         powers = _emit_rotations(context, builder, signature, args, FUSED_STEPS)
         return context.make_tuple(builder, signature.return_type, powers)
 
     return sig, codegen
+
+
+_Phasors = npt.NDArray[np.float64]
+# The intrinsics under their typed names (what callers, and mypy, see).
+rotate32_power = cast("Callable[[_Phasors, _Phasors, _Phasors, _Phasors], float]", _rotate32_power)
+rotate32_powers8 = cast(
+    "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], tuple[float, ...]]", _rotate32_powers8
+)

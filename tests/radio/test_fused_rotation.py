@@ -1,0 +1,118 @@
+"""The fused 32-wave rotation (radio/fading.py intrinsics) against rotate_and_power, bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+import pytest
+
+from rfseek.radio import Channel, Fading, PathLoss
+from rfseek.radio.fading import (
+    FUSED,
+    FUSED_STEPS,
+    FUSED_WAVES,
+    anchor_phasors,
+    rotate32_power,
+    rotate32_powers8,
+    rotate_and_power,
+    step_rotors,
+)
+from rfseek.radio.sensing import sense_leg
+
+pytestmark = pytest.mark.skipif(not FUSED, reason="the intrinsics need the JIT")
+
+
+@nb.njit(cache=False)
+def _general(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
+    out = np.empty(steps)
+    for i in range(steps):
+        out[i] = rotate_and_power(s[0], s[1], s[2], s[3])
+    return out
+
+
+@nb.njit(cache=False)
+def _fused(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
+    out = np.empty(steps)
+    i = 0
+    while i + FUSED_STEPS <= steps:
+        powers = rotate32_powers8(s[0], s[1], s[2], s[3])
+        for k in range(FUSED_STEPS):
+            out[i + k] = powers[k]
+        i += FUSED_STEPS
+    while i < steps:
+        out[i] = rotate32_power(s[0], s[1], s[2], s[3])
+        i += 1
+    return out
+
+
+def _scratch(seed: int, step_m: float) -> npt.NDArray[np.float64]:
+    rng = np.random.default_rng(seed)
+    table = Fading().draw(rng).table
+    assert table.shape == (4, FUSED_WAVES)
+    s = np.empty((4, FUSED_WAVES))
+    x, y, heading = rng.uniform(-50.0, 50.0, 3)
+    anchor_phasors(table, x, y, s[0], s[1])
+    step_rotors(table, step_m * math.cos(heading), step_m * math.sin(heading), s[2], s[3])
+    return s
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("steps", [1, 7, 8, 100, 1003])
+def test_fused_rotation_is_bit_for_bit_rotate_and_power(seed: int, steps: int) -> None:
+    a = _scratch(seed, 0.01 * (1 + seed))
+    b = a.copy()
+    general, fused = _general(a, steps), _fused(b, steps)
+    np.testing.assert_array_equal(fused.view(np.int64), general.view(np.int64))
+    np.testing.assert_array_equal(b.view(np.int64), a.view(np.int64))  # the phasors too
+    assert len(set(general.tolist())) == steps  # the power does move
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_fused_rotation_on_random_phasors_and_rotors(seed: int) -> None:
+    """Not only unit rotors of a drawn table: arbitrary values, deep fades and big phasors."""
+    rng = np.random.default_rng(100 + seed)
+    a = rng.normal(size=(4, FUSED_WAVES)) * np.array([[1e-3], [1e-3], [1.0], [1.0]])
+    a[:2, ::5] *= 1e6
+    b = a.copy()
+    general, fused = _general(a, 64), _fused(b, 64)
+    np.testing.assert_array_equal(fused.view(np.int64), general.view(np.int64))
+    np.testing.assert_array_equal(b.view(np.int64), a.view(np.int64))
+
+
+def test_fused_rotation_intrinsics_refuse_other_arrays() -> None:
+    @nb.njit(cache=False)
+    def on_int_rows(s: npt.NDArray[np.int64]) -> float:
+        return rotate32_power(s[0], s[1], s[2], s[3])
+
+    with pytest.raises(nb.errors.TypingError):
+        on_int_rows(np.zeros((4, FUSED_WAVES), dtype=np.int64))
+
+
+@pytest.mark.parametrize("n", [1, 8, 100, 101])
+def test_fused_sense_leg_matches_the_general_rotation(n: int) -> None:
+    """sense_leg on the paper's table (fused) stores what rotate_and_power gives, bit for bit."""
+    channel = Channel(pathloss=PathLoss(model="3gpp-36.814"))
+    lines, p_tx = channel.pathloss.lines, float(channel.p_tx_dbm)
+    s = _scratch(7, 0.01)
+    ref = s.copy()
+    out = np.empty(n)
+    rng = np.random.default_rng(0)
+    x0, y0, dx, dy, src = 3.0, 4.0, 0.006, 0.008, (40.0, -20.0)
+    acc, x, y = sense_leg(
+        lines, p_tx, 1, 0.0, rng, None, s[0], s[1], s[2], s[3], src[0], src[1], x0, y0, dx, dy,
+        n, False, out, 0,
+    )  # fmt: skip
+    powers = np.maximum(_general(ref, n), 1e-30)
+    xs, ys = np.empty(n), np.empty(n)
+    for i in range(n):  # sequential adds, as the kernel
+        x0, y0 = x0 + dx, y0 + dy
+        xs[i], ys[i] = x0, y0
+    d2 = (xs - src[0]) ** 2 + (ys - src[1]) ** 2
+    expected = p_tx - channel.pathloss.loss_db(np.sqrt(d2)) + 10.0 * np.log10(powers)
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(s.view(np.int64), ref.view(np.int64))
+    assert acc == pytest.approx(float(np.sum(out)), abs=1e-9 * n)
+    assert (x, y) == (xs[-1], ys[-1])
