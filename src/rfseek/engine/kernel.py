@@ -133,7 +133,7 @@ class EpisodeOutcome(NamedTuple):
     state1_time_s: float  # first time P̄ reached Table 1's s = 1 (NaN: never in the episode)
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
 ) -> tuple[int, float, int]:
@@ -177,7 +177,7 @@ def resolve_heading(
     return chosen, max(0.0, min(length, reach - p.stop_margin_m)), redraws
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def epoch(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -213,7 +213,7 @@ def epoch(
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def closest_sample_d2(
     p: EpisodeParams, x: float, y: float, ux: float, uy: float, flown: float
 ) -> float:
@@ -243,7 +243,7 @@ def closest_sample_d2(
     return best
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     """Termination (success): s = 1 (paper) or a sample within r_v of the source."""
     if p.success_rule == SUCCESS_STATE:
@@ -251,7 +251,7 @@ def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     return min_d2 <= p.success_radius_m * p.success_radius_m
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -282,7 +282,7 @@ def step(
     return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def first_step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],

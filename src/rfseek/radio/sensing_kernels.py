@@ -145,7 +145,7 @@ def iid_power(
     return sr * sr + si * si
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -433,7 +433,7 @@ def _sense_leg_site(
     return acc, x, y, n
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit(cache=True, nogil=True)
 def sense_window(
     sensor: Sensor,
     table: npt.NDArray[np.float64],
