@@ -107,8 +107,8 @@ def test_robust_expected_planner_descends_the_mean_distance_of_its_draws() -> No
     nav.epochs += 3
     assert nav.goal_field(rng) is not field
     # All posterior mass on one hypothesis: every draw is it, the field is the MAP's.
-    nav.s0, nav.s1[:], nav.s2[:] = 1.0, 0.0, 1e6
-    nav.s2[:, 5] = 0.0
+    nav.s0[:], nav.s1[:], nav.s2[:] = 1.0, 0.0, 1e6
+    nav.s2[5, :] = 0.0
     nav.epochs += 3
     want = dataclasses.replace(agent, planner="map").navigator(view, np.random.default_rng(0))
     want.s0, want.s1, want.s2 = nav.s0, nav.s1, nav.s2
@@ -195,11 +195,11 @@ def test_nomap_run_learning_marks_the_blocked_leg_and_clears_what_it_flies_throu
 
 def _point_masses(nav: RobustBayesNavigator, masses: dict[int, float]) -> None:
     """Put the posterior's mass on a few hypotheses (relative weights, before the prior)."""
-    nav.s0 = 1.0
+    nav.s0[:] = 1.0
     nav.s1[:] = 0.0
     nav.s2[:] = 1e6
     for k, w in masses.items():
-        nav.s2[:, k] = -2.0 * (np.log(w) - nav.grid.log_prior[k])
+        nav.s2[k, :] = -2.0 * (np.log(w) - nav.grid.log_prior[k])
 
 
 def test_robust_commit_planner_keeps_its_goal_until_another_scores_switch_ratio_more() -> None:
@@ -250,7 +250,7 @@ def test_robust_los_hypotheses_take_the_los_exponent() -> None:
     bias, fade_sd = fade_stats_db(view.channel, n_eff)
     w = 1.0 / (fade_sd**2 + agent.model_sigma_db**2)
     want = np.where(walls == 0, 20.0 * log_d, 40.0 * log_d + 3.0 * walls) - 80.0 - bias
-    np.testing.assert_allclose(nav.s1[0] / w, want, atol=1e-9)
+    np.testing.assert_allclose(nav.s1[:, 0] / w, want, atol=1e-9)
     assert (walls == 0).any() and (walls > 0).any()
     s2 = nav.s2.copy()
     nav.x_m, nav.y_m = x0, y0  # the same leg again: the same place, weight 1/2

@@ -61,6 +61,7 @@ re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``ba
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -68,7 +69,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 import numpy.typing as npt
-from scipy import sparse, spatial, special
+from scipy import sparse, spatial
 from scipy.sparse import csgraph
 
 from rfseek.errors import ConfigError, check_choice, check_nonnegative, check_positive
@@ -77,6 +78,7 @@ from rfseek.world.distance import free_cell_graph
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 from rfseek.world.materials import N_MATERIALS
 
+from ._robust_kernels import fold_censored, fold_reading, log_likelihood
 from .bayes import BayesNavigator, check_filter_params, fade_stats_db
 
 if TYPE_CHECKING:
@@ -86,6 +88,10 @@ if TYPE_CHECKING:
 __all__ = ["RobustBayesAgent", "RobustBayesNavigator", "walls_to_points"]
 
 CROSSING_CACHE_SIZE = 4_000  # leg-middle cells whose wall counts a navigator remembers
+SHARED_CROSSING_CACHE_SIZE = 3_000  # cells whose wall counts (map known) a process keeps
+# Wall counts from a leg-middle cell to every hypothesis, per (plan digest, cell): the same
+# for every episode on a plan, so a process's navigators share them (uint16, read-only use).
+SHARED_CROSSINGS: dict[tuple[bytes, int], npt.NDArray[np.uint16]] = {}
 GOAL_CACHE_SIZE = 256  # goals whose distance fields a navigator remembers
 PLANNERS = ("commit", "expected", "map")
 
@@ -148,6 +154,10 @@ class RobustBayesAgent:
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1000).
         switch_ratio: how many times more another goal must score to replace the committed
             one [-] (*assumed*).
+        residual_dof: ν of a Student-t innovation (heavy tail: one outlying reading cannot
+            pin the posterior) [-] (*assumed*); 0: Gaussian.
+        censored: with a receiver sensitivity on the channel, read lost samples as "below
+            the sensitivity" (a censored likelihood); False: an empty epoch is skipped.
 
     ``grid_m``, ``decorrelation_wavelengths``, ``model_sigma_db``, ``path_points``,
     ``revisit_penalty``, ``map_known`` and ``learn_walls`` are as in ``BayesAgent``.
@@ -166,6 +176,8 @@ class RobustBayesAgent:
     goal_radius_m: float = 5.0
     travel_offset_m: float = 20.0
     switch_ratio: float = 1.5
+    residual_dof: float = 0.0
+    censored: bool = True
     plan_samples: int = 32
     resample_epochs: int = 2
     grid_m: float = 1.0
@@ -200,6 +212,7 @@ class RobustBayesAgent:
         if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
             raise ConfigError(f"switch_ratio must be a number >= 1, got {self.switch_ratio!r}")
         check_nonnegative("revisit_block_m", self.revisit_block_m, "m")
+        check_nonnegative("residual_dof", self.residual_dof)
         for name in ("plan_samples", "resample_epochs"):
             value = getattr(self, name)
             if isinstance(value, bool) or int(value) != value or value < 1:
@@ -244,18 +257,40 @@ class RobustBayesNavigator(BayesNavigator):
         los_exps = np.asarray(params.los_exponents or (np.nan,), dtype=np.float64)
         # Every (n_LOS, n, L_w) triple, n_LOS slowest (NaN: LOS takes n).
         grid = np.array(np.meshgrid(los_exps, exps, losses, indexing="ij")).reshape(3, -1)
-        self._exp_los = grid[0][:, None]  # (J, 1)
-        self._exp = grid[1][:, None]  # (J, 1)
-        self._wall_db = grid[2][:, None]  # (J, 1)
         self._split_los = bool(params.los_exponents)
-        j = self._exp.shape[0]
-        self.s1 = np.zeros((j, k))
-        self.s2 = np.zeros((j, k))
-        self._prev_resid: npt.NDArray[np.float64] | None = None
+        j = grid.shape[1]
+        # The distinct exponents (rows of the per-epoch distance-loss table) and each
+        # triple's rows for NLOS and LOS hypotheses (−1: LOS takes n).
+        self._exp_values = np.unique(np.concatenate([exps, los_exps[np.isfinite(los_exps)]]))
+        self._nlos_row = np.searchsorted(self._exp_values, grid[1]).astype(np.int64)
+        self._los_row = (
+            np.searchsorted(self._exp_values, grid[0]).astype(np.int64)
+            if self._split_los
+            else np.full(j, -1, dtype=np.int64)
+        )
+        self._wall_row = np.ascontiguousarray(grid[2])
+        # Sufficient statistics per (hypothesis, triple), the additive log-likelihood terms
+        # (heavy tail, censored epochs) and the previous reading's residuals.
+        self.s0 = np.zeros((k, j))
+        self.s1 = np.zeros((k, j))
+        self.s2 = np.zeros((k, j))
+        self.extra = np.zeros((k, j))
+        self._prev = np.zeros((k, j))
+        self._has_prev = False
+        self._prev_noise2 = 0.0
         self._prev_mid: tuple[float, float] | None = None
         self._crossings: dict[tuple[int, int], npt.NDArray[np.float64]] = {}
+        self._plan_key = hashlib.blake2b(
+            np.ascontiguousarray(self.walls).tobytes()
+            + repr((self.walls.shape, view.cell_m, params.grid_m)).encode(),
+            digest_size=16,
+        ).digest()
         self._hxk = np.ascontiguousarray(self.grid.xy_m[:, 0])
         self._hyk = np.ascontiguousarray(self.grid.xy_m[:, 1])
+        self._loglik = np.empty(k)
+        self._scratch = np.empty((k, j))
+        floor = view.channel.sensitivity_dbm
+        self._floor_dbm = None if floor is None or not params.censored else float(floor)
         self._field: npt.NDArray[np.float64] | None = None
         self._field_epoch = -1
         self._field_plan = self.plan
@@ -340,36 +375,53 @@ class RobustBayesNavigator(BayesNavigator):
 
     def log_posterior(self) -> npt.NDArray[np.float64]:
         """(K,) log posterior of the hypotheses, (n_LOS, n, L_w, P0) summed out, normalised."""
-        if self.s0 == 0.0:
-            log_l = np.zeros(self.grid.xy_m.shape[0])
-        else:
-            lo, hi = self.params.p0_range_dbm
-            m = self.s1 / self.s0
-            s = 1.0 / math.sqrt(self.s0)
-            mass = special.ndtr((hi - m) / s) - special.ndtr((lo - m) / s)
-            log_lj = -0.5 * (self.s2 - self.s1 * m) + np.log(np.maximum(mass, 1e-300))
-            log_l = special.logsumexp(log_lj, axis=0)
-        log_p = log_l + self.grid.log_prior
+        lo, hi = self.params.p0_range_dbm
+        log_likelihood(
+            self.s0,
+            self.s1,
+            self.s2,
+            self.extra,
+            lo,
+            hi,
+            self.params.residual_dof == 0.0,
+            self._scratch,
+            self._loglik,
+        )
+        log_p = self._loglik + self.grid.log_prior
         top = float(log_p.max())
         return np.asarray(log_p - (top + math.log(float(np.exp(log_p - top).sum()))))
 
     def _walls_from(self, x_m: float, y_m: float) -> npt.NDArray[np.float64]:
-        """(K,) walls crossed from the cell containing (x_m, y_m) to every hypothesis."""
+        """(K,) walls crossed from the cell containing (x_m, y_m) to every hypothesis
+        (remembered per cell; with the map, across this process's navigators on that plan)."""
         ny, nx = self.walls.shape
         cell = self.view.cell_m
         ix = min(max(int(x_m / cell), 0), nx - 1)
         iy = min(max(int(y_m / cell), 0), ny - 1)
-        key = (iy * nx + ix, 0 if self.map_known else hash(self.plan))
-        hit = self._crossings.get(key)
+        if self.map_known:
+            key = (self._plan_key, iy * nx + ix)
+            stored = SHARED_CROSSINGS.get(key)
+            if stored is None:
+                stored = self._count_walls(ix, iy).astype(np.uint16)
+                if len(SHARED_CROSSINGS) >= SHARED_CROSSING_CACHE_SIZE:
+                    SHARED_CROSSINGS.clear()
+                SHARED_CROSSINGS[key] = stored
+            return stored.astype(np.float64)
+        local = (iy * nx + ix, hash(self.plan))
+        hit = self._crossings.get(local)
         if hit is None:
-            materials = self.walls.astype(np.uint8)
-            hit = walls_to_points(
-                materials, cell, (ix + 0.5) * cell, (iy + 0.5) * cell, self._hxk, self._hyk
-            )
+            hit = self._count_walls(ix, iy)
             if len(self._crossings) >= CROSSING_CACHE_SIZE:
                 self._crossings.clear()
-            self._crossings[key] = hit
+            self._crossings[local] = hit
         return hit
+
+    def _count_walls(self, ix: int, iy: int) -> npt.NDArray[np.float64]:
+        cell = self.view.cell_m
+        materials = self.walls.astype(np.uint8)
+        return walls_to_points(
+            materials, cell, (ix + 0.5) * cell, (iy + 0.5) * cell, self._hxk, self._hyk
+        )
 
     def _path(self, x0: float, y0: float, r: EpochResult) -> tuple[
         npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]
@@ -386,51 +438,83 @@ class RobustBayesNavigator(BayesNavigator):
         py = y0 + along * HEADING_UY[r.heading_flown]
         return px, py, weight
 
-    def _update(self, x0: float, y0: float, r: EpochResult) -> None:
-        view, params = self.view, self.params
-        travelled = r.flown_m if view.channel.fading.domain == "spatial" else view.step_m
-        n_eff = min(float(view.n_samples), 1.0 + travelled / self.decorrelation_m)
-        bias, fade_sd = fade_stats_db(view.channel, n_eff)
+    def _loss_table(self, x0: float, y0: float, r: EpochResult) -> npt.NDArray[np.float64]:
+        """(E, K) the distance loss 10·n·⟨log10(d/d_ref)⟩ [dB] per distinct exponent n
+        (linear average: the dB of the mean linear gain) over the window's path points."""
         px, py, weight = self._path(x0, y0, r)
         d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
         # log10(d / d_ref), d clamped at 1 m
-        log_d = 0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(params.reference_m)
+        log_d = 0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(self.params.reference_m)
+        values = self._exp_values
+        if self.view.channel.average == "linear":
+            rows = [-10.0 * np.log10((10.0 ** (-e * log_d)) @ weight) for e in values]
+            return np.ascontiguousarray(np.array(rows))
+        return np.ascontiguousarray((10.0 * values)[:, None] * (log_d @ weight)[None, :])
+
+    def _received(self, r: EpochResult) -> int:
+        """Samples of the window the receiver reported (all of them without a sensitivity)."""
+        n = int(self.view.n_samples)
+        if self.view.channel.sensitivity_dbm is None:
+            return n
+        return min(n, int(np.count_nonzero(np.isfinite(r.samples_dbm))))
+
+    def _update(self, x0: float, y0: float, r: EpochResult) -> None:
+        view, params = self.view, self.params
+        n = float(view.n_samples)
+        received = self._received(r)
+        travelled = r.flown_m if view.channel.fading.domain == "spatial" else view.step_m
+        n_eff_all = min(n, 1.0 + travelled / self.decorrelation_m)
+        share = received / n
         mid_x = x0 + 0.5 * r.flown_m * HEADING_UX[r.heading_flown]
         mid_y = y0 + 0.5 * r.flown_m * HEADING_UY[r.heading_flown]
-        walls = self._walls_from(mid_x, mid_y)[None, :]  # (1, K)
-        exp = np.where(walls == 0.0, self._exp_los, self._exp) if self._split_los else self._exp
-        if view.channel.average == "linear":
-            # dB of the mean linear gain d^−n over the points, per exponent: (J, K).
-            values = np.unique(exp)
-            loss = {e: -10.0 * np.log10((10.0 ** (-e * log_d)) @ weight) for e in values}
-            dist_loss = np.zeros(exp.shape)
-            for e, row in loss.items():
-                dist_loss = np.where(exp == e, row[None, :], dist_loss)
-        else:
-            dist_loss = 10.0 * exp * (log_d @ weight)[None, :]
-        resid = r.rss_avg_dbm - bias + dist_loss + self._wall_db * walls  # (J, K)
+        censored = self._floor_dbm is not None and received < n
+        if received == 0 and not censored:
+            return  # nothing heard, and no sensitivity to read it by
+        loss = self._loss_table(x0, y0, r)
+        walls = self._walls_from(mid_x, mid_y)
         sig_s2 = params.shadowing_db**2
-        noise2 = fade_sd**2 + params.model_sigma_db**2
-        if self._prev_resid is None or self._prev_mid is None:
+        model2 = params.model_sigma_db**2
+        if not self._has_prev or self._prev_mid is None:
             rho = 0.0
-            u = resid
-            var = sig_s2 + noise2
         else:
             gap = math.hypot(mid_x - self._prev_mid[0], mid_y - self._prev_mid[1])
             rho = math.exp(-gap / params.shadowing_corr_m) if sig_s2 > 0.0 else 0.0
-            u = resid - rho * self._prev_resid
-            var = sig_s2 * (1.0 - rho * rho) + noise2 * (1.0 + rho * rho)
-        a = 1.0 - rho
-        w = 1.0 / var
+        weight = 1.0
         if params.revisit_block_m > 0.0:
             # The shadowing and the fade field are fixed in space: a reading whose leg middle
             # falls where earlier ones did repeats their error. Weight 1/(1 + earlier ones).
             key = (int(mid_x // params.revisit_block_m), int(mid_y // params.revisit_block_m))
             seen = self._readings.get(key, 0)
             self._readings[key] = seen + 1
+            weight = 1.0 / (1.0 + seen)
+        else:
+            seen = 0
+        lo, hi = params.p0_range_dbm
+        if censored and self._floor_dbm is not None:
+            # The lost samples: each below the sensitivity (docs/model.md §4.9).
+            var_g = sig_s2 * (1.0 - rho * rho) + self._prev_noise2 * rho * rho + model2
+            fold_censored(
+                self.s0, self.s1, self.extra, self._prev, loss, self._nlos_row, self._los_row,
+                self._wall_row, walls, self._floor_dbm, rho, var_g,
+                (1.0 - share) * n_eff_all, weight, lo, hi,
+            )  # fmt: skip
+        if received == 0:
+            return
+        n_eff = n_eff_all if received == n else max(1.0, share * n_eff_all)
+        bias, fade_sd = fade_stats_db(view.channel, n_eff)
+        noise2 = fade_sd**2 + model2
+        if not self._has_prev:
+            var = sig_s2 + noise2
+        else:
+            var = sig_s2 * (1.0 - rho * rho) + noise2 * (1.0 + rho * rho)
+        w = 1.0 / var
+        if seen:
             w /= 1.0 + seen
-        self.s0 += w * a * a
-        self.s1 += w * a * u
-        self.s2 += w * u * u
-        self._prev_resid = resid
+        fold_reading(
+            self.s0, self.s1, self.s2, self.extra, self._prev, loss, self._nlos_row,
+            self._los_row, self._wall_row, walls, r.rss_avg_dbm - bias, rho, w, var, weight,
+            float(params.residual_dof), lo, hi,
+        )  # fmt: skip
+        self._has_prev = True
+        self._prev_noise2 = noise2
         self._prev_mid = (mid_x, mid_y)

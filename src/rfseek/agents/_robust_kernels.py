@@ -1,0 +1,247 @@
+"""Compiled per-epoch kernels of ``bayes-robust`` (docs/model.md §4.9).
+
+The filter keeps, per hypothesis k and (n_LOS, n, L_w) triple j, the sufficient statistics
+S0, S1, S2 of its pre-whitened residuals (arrays (K, J): a hypothesis's triples side by
+side in memory) and an additive log-likelihood term ``extra`` (the
+heavy tail's correction and the censored epochs); P0 is integrated out in closed form. These
+loops replace the (J, K) numpy expressions of the first version: the Gaussian path does the
+same floating-point operations in the same order (records identical per seed, except where
+``ndtr`` below differs from scipy's in the last bit), without the temporaries.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["fold_censored", "fold_reading", "log_likelihood", "ndtr"]
+
+SQRT1_2 = 1.0 / math.sqrt(2.0)
+DROP_NATS = 40.0  # log_likelihood: triples this far below the best are left out
+INSIDE_SDS = 8.3  # 1 − Φ(8.3) < 2^−53
+TABLE_STEPS = 128  # log_likelihood: table steps per standard deviation of P0
+TABLE_SDS = 40.0  # and its reach beyond the prior range [standard deviations]
+# Gauss–Hermite nodes and weights / √π (12 points) for the censored term's integral over
+# the local mean power.
+_GH_X, _GH_W = np.polynomial.hermite.hermgauss(12)
+GH_X = np.ascontiguousarray(_GH_X * math.sqrt(2.0))
+GH_W = np.ascontiguousarray(_GH_W / math.sqrt(math.pi))
+
+
+@numba.njit(cache=True, nogil=True)
+def ndtr(x: float) -> float:
+    """Standard normal CDF Φ(x) (cephes' branches, as ``scipy.special.ndtr``)."""
+    t = x * SQRT1_2
+    z = abs(t)
+    if z < SQRT1_2:
+        return 0.5 + 0.5 * math.erf(t)
+    y = 0.5 * math.erfc(z)
+    return 1.0 - y if t > 0.0 else y
+
+
+@numba.njit(cache=True, nogil=True)
+def _p0_estimate(s0: float, s1: float, lo: float, hi: float) -> tuple[float, float]:
+    """The P0 posterior's mean and variance [dBm, dB²] from (S0, S1) under the uniform prior
+    on [lo, hi], as a Gaussian: the mean clipped to the range, the variance at most the
+    prior's (hi − lo)²/12."""
+    prior_var = (hi - lo) * (hi - lo) / 12.0
+    if s0 <= 0.0:
+        return 0.5 * (lo + hi), prior_var
+    return min(max(s1 / s0, lo), hi), min(1.0 / s0, prior_var)
+
+
+@numba.njit(cache=True, nogil=True)
+def fold_reading(
+    s0: np.ndarray, s1: np.ndarray, s2: np.ndarray, extra: np.ndarray, prev: np.ndarray,
+    loss: np.ndarray, nlos_idx: np.ndarray, los_idx: np.ndarray, wall_db: np.ndarray,
+    walls: np.ndarray, y_db: float, rho: float, w: float, var: float, weight: float,
+    dof: float, lo: float, hi: float,
+) -> None:  # fmt: skip
+    """Fold one received reading into the statistics, in place.
+
+    resid[k, j] = (y_db + loss[e, k]) + wall_db[j]·walls[k], e = ``los_idx[j]`` where
+    walls[k] = 0 and ``los_idx[j]`` ≥ 0, else ``nlos_idx[j]``; u = resid − rho·prev,
+    a = 1 − rho, w = ``weight``/``var`` (given, as the caller rounded it): S0 += w·a²,
+    S1 += w·a·u, S2 += w·u², prev = resid.
+
+    ``dof`` > 0: the innovation is Student-t with ``dof`` degrees of freedom (scale² ``var``),
+    as a Gaussian scale mixture with the scale fixed at its posterior mean for this reading,
+    λ = (ν + 1)/(ν + z²), z² = (u − a·P̂0)²/var, P̂0 the (j, k) P0 estimate before the reading
+    (``_p0_estimate``; none yet: the one that fits this reading). Then w → λ·w, and
+    ``extra`` gets weight·[−(ν + 1)/2·log(1 + z²/ν) + λ·z²/2]: the quadratic is tangent to the
+    t log-density at P̂0 (a half-quadratic bound), so a hypothesis pays at most
+    log(1 + z²/ν)·(ν + 1)/2 for an outlier instead of z²/2.
+    """
+    a = 1.0 - rho
+    wa = w * a
+    n_k, n_j = s1.shape
+    for k in range(n_k):
+        wk = walls[k]
+        for j in range(n_j):
+            ll = los_idx[j]
+            e = ll if (ll >= 0 and wk == 0.0) else nlos_idx[j]
+            wd = wall_db[j]
+            resid = (y_db + loss[e, k]) + wd * wk
+            u = resid - rho * prev[k, j]
+            if dof > 0.0:
+                if s0[k, j] > 0.0:
+                    p0, _ = _p0_estimate(s0[k, j], s1[k, j], lo, hi)
+                else:
+                    p0 = min(max(u / a, lo), hi)
+                innov = u - a * p0
+                z2 = innov * innov / var
+                lam = (dof + 1.0) / (dof + z2)
+                wl = w * lam
+                s0[k, j] += wl * a * a
+                s1[k, j] += wl * a * u
+                s2[k, j] += wl * u * u
+                extra[k, j] += weight * (-0.5 * (dof + 1.0) * math.log1p(z2 / dof) + 0.5 * lam * z2)
+            else:
+                s0[k, j] += w * a * a
+                s1[k, j] += wa * u
+                s2[k, j] += (w * u) * u
+            prev[k, j] = resid
+
+
+@numba.njit(cache=True, nogil=True)
+def fold_censored(
+    s0: np.ndarray, s1: np.ndarray, extra: np.ndarray, prev: np.ndarray, loss: np.ndarray,
+    nlos_idx: np.ndarray, los_idx: np.ndarray, wall_db: np.ndarray, walls: np.ndarray,
+    floor_db: float, rho: float, var_g: float, n_lost: float, weight: float, lo: float,
+    hi: float,
+) -> None:  # fmt: skip
+    """Fold "``n_lost`` independent samples below the sensitivity" into ``extra``, in place.
+
+    The local mean power in residual units, g = P0 + s (the dB power with the path loss
+    added back), is predicted N(ρ·prev + a·P̂0, var_g + a²·var(P̂0)) from the readings so far
+    (``_p0_estimate``); a Rayleigh sample is lost iff its fade 10·log10(E) < c − g,
+    c = floor_db + loss + L_w·W (floor_db: the sensitivity [dBm]), probability
+    1 − exp(−10^((c − g)/10)). ``extra`` += weight·log E_g[(1 − exp(−10^((c − g)/10)))^n_lost]
+    (12-point Gauss–Hermite). The statistics S0..S2 and ``prev`` are left alone: the
+    censored epoch is a gap in the shadowing's chain (its information on P0 is not carried
+    to later readings: an approximation).
+    """
+    a = 1.0 - rho
+    n_k, n_j = s1.shape
+    n_g = GH_X.shape[0]
+    for k in range(n_k):
+        wk = walls[k]
+        for j in range(n_j):
+            ll = los_idx[j]
+            e = ll if (ll >= 0 and wk == 0.0) else nlos_idx[j]
+            wd = wall_db[j]
+            c = (floor_db + loss[e, k]) + wd * wk
+            p0, p0_var = _p0_estimate(s0[k, j], s1[k, j], lo, hi)
+            mean = rho * prev[k, j] + a * p0
+            sd = math.sqrt(var_g + a * a * p0_var)
+            total = 0.0
+            for i in range(n_g):
+                x_db = c - (mean + sd * GH_X[i])
+                lost = -math.expm1(-math.exp(x_db * (math.log(10.0) / 10.0)))
+                if lost > 0.0:
+                    total += GH_W[i] * math.exp(n_lost * math.log(lost))
+            extra[k, j] += weight * math.log(max(total, 1e-300))
+
+
+@numba.njit(cache=True, nogil=True)
+def _log_mass(s0: float, m: float, lo: float, hi: float) -> float:
+    """log[Φ((hi − m)/s) − Φ((lo − m)/s)], s = S0^−½: the P0 prior's share of the likelihood."""
+    root = math.sqrt(s0)
+    hi_z = (hi - m) * root
+    lo_z = (lo - m) * root
+    # Φ beyond ±8.3 is 1 or below 2^−53 (its difference with 1 lost in double precision).
+    upper = 1.0 if hi_z > INSIDE_SDS else ndtr(hi_z)
+    lower = 0.0 if lo_z < -INSIDE_SDS else ndtr(lo_z)
+    if upper == 1.0 and lower == 0.0:
+        return 0.0
+    return math.log(max(upper - lower, 1e-300))
+
+
+@numba.njit(cache=True, nogil=True)
+def _log_mass_table(root: float, lo: float, hi: float) -> tuple[np.ndarray, float, float]:
+    """``_log_mass`` of a shared S0 = root² on a grid of m [dBm]: (values, first m, 1/step);
+    the grid covers [lo − TABLE_SDS·s, hi + TABLE_SDS·s] in steps of s/TABLE_STEPS."""
+    s = 1.0 / root
+    step = s / TABLE_STEPS
+    first = lo - TABLE_SDS * s
+    n = math.ceil((hi - lo + 2.0 * TABLE_SDS * s) / step) + 2
+    values = np.empty(n)
+    for i in range(n):
+        values[i] = _log_mass(root * root, first + i * step, lo, hi)
+    return values, first, 1.0 / step
+
+
+@numba.njit(cache=True, nogil=True)
+def log_likelihood(
+    s0: np.ndarray, s1: np.ndarray, s2: np.ndarray, extra: np.ndarray, lo: float, hi: float,
+    shared_s0: bool, scratch: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """(K,) log L of each hypothesis into ``out``: P0 integrated over [lo, hi] in closed form
+    per triple j (log L_j = −½(S2 − S1·m) + log[Φ((hi − m)/s) − Φ((lo − m)/s)] + extra,
+    m = S1/S0, s = S0^−½; no reading yet: ``extra`` alone), the triples summed with a
+    uniform prior (log Σ exp). ``scratch``: (K, J) work space.
+
+    The bracket's log is ≤ 0, so U_j = −½(S2 − S1·m) + extra bounds log L_j above. Per
+    hypothesis, with L the exact log L_j of its triple of largest U_j, a triple with
+    U_j < L − ``DROP_NATS`` adds less than e^−40 ≈ 4·10⁻¹⁸ of the sum and is left out (its Φ
+    terms never evaluated). A hypothesis whose largest U_j lies ``DROP_NATS`` below the
+    largest over all hypotheses has a posterior below e^−40 of the best's: it gets the bound
+    max_j U_j (its probability stays negligible, only not exact).
+
+    ``shared_s0`` (every S0 the same: the Gaussian filter): the bracket's log is a function of
+    m alone, tabulated per call in steps of s/``TABLE_STEPS`` over ±``TABLE_SDS``·s around
+    the range and interpolated linearly (error below h²/8·max|f''| ≈ 8·10⁻⁶ nats; outside the
+    table, exact).
+    """
+    n_k, n_j = s1.shape
+    best_u = -math.inf
+    for k in range(n_k):
+        top = -math.inf
+        for j in range(n_j):
+            u = extra[k, j]
+            if s0[k, j] > 0.0:
+                u += -0.5 * (s2[k, j] - s1[k, j] * (s1[k, j] / s0[k, j]))
+            scratch[k, j] = u
+            if u > top:
+                top = u
+        out[k] = top
+        if top > best_u:
+            best_u = top
+    use_table = shared_s0 and s0[0, 0] > 0.0
+    table = np.empty(1)
+    first = 0.0
+    inv_step = 0.0
+    if use_table:
+        table, first, inv_step = _log_mass_table(math.sqrt(s0[0, 0]), lo, hi)
+    last = table.shape[0] - 2
+    alive = best_u - DROP_NATS
+    for k in range(n_k):
+        if out[k] < alive:
+            continue  # negligible: keeps the bound
+        top = -math.inf
+        for j in range(n_j):
+            u = scratch[k, j]
+            if u < out[k] - DROP_NATS:
+                scratch[k, j] = -math.inf
+                continue
+            if s0[k, j] > 0.0:
+                m = s1[k, j] / s0[k, j]
+                pos = (m - first) * inv_step
+                if use_table and pos >= 0.0 and pos < last:
+                    i = int(pos)
+                    frac = pos - i
+                    u += table[i] + frac * (table[i + 1] - table[i])
+                else:
+                    u += _log_mass(s0[k, j], m, lo, hi)
+            scratch[k, j] = u
+            if u > top:
+                top = u
+        total = 0.0
+        cut = top - DROP_NATS
+        for j in range(n_j):
+            u = scratch[k, j]
+            if u >= cut:
+                total += math.exp(u - top)
+        out[k] = top + math.log(total)
