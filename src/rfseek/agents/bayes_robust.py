@@ -43,9 +43,16 @@ the *form* of an indoor model, with its parameters unknown:
 Per hypothesis and per (n_LOS, n, L_w) triple the filter keeps the sufficient statistics
 S0 = Σ w a², S1 = Σ w a u, S2 = Σ w u² (a = 1 − ρ, w = 1/var); P0 is integrated out in closed
 form (log L = −½(S2 − S1²/S0) + log[Φ((hi − m)/s) − Φ((lo − m)/s)], m = S1/S0, s = S0^−½),
-and the triples are summed over with a uniform prior. All per-epoch work is numpy over
-(triples, hypotheses); the wall counts from a leg's middle cell to every hypothesis are one
-compiled loop, remembered per cell.
+and the triples are summed over with a uniform prior. The statistics are (K, J) arrays
+(hypotheses × triples) and the per-epoch work is compiled (``_robust_kernels``); the wall
+counts from a leg's middle cell to every hypothesis are one compiled loop, remembered per
+cell (with the map: shared by a process's navigators on the same plan).
+
+- Heavy tail (``residual_dof`` ν > 0): the innovation is Student-t (a Gaussian scale mixture,
+  the scale fixed per reading at its posterior mean: ``fold_reading``).
+- Receiver sensitivity (``censored``, where ``view.channel.sensitivity_dbm`` is set): a lost
+  sample (NaN in ``samples_dbm``) says "below S" (``fold_censored``); an epoch with none
+  received adds only that term, a partial one its received samples' reading as well.
 
 Planning (``planner = "commit"``): neither towards the MAP hypothesis, which under model
 mismatch is for most of the flight a wrong one near the UAV, nor down the posterior's expected
@@ -248,6 +255,7 @@ class RobustBayesNavigator(BayesNavigator):
     committed-goal planner."""
 
     params: RobustBayesAgent  # type: ignore[assignment]
+    s0: npt.NDArray[np.float64]  # type: ignore[assignment]  # (K, J): per hypothesis and triple
 
     def __init__(self, params: RobustBayesAgent, view: NavigatorView) -> None:
         super().__init__(params, view)  # type: ignore[arg-type]
