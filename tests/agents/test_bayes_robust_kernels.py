@@ -186,7 +186,12 @@ def test_robust_censored_term_matches_direct_integration() -> None:
         rho, var_g = 0.5, 6.0
         fold_censored(st["s0"], st["s1"], extra, st["prev"], loss, np.zeros(1, np.int64),
                       np.full(1, -1, np.int64), np.zeros(1), np.zeros(1), floor_db, rho, var_g,
-                      n_lost, 1.0, LO, HI)  # fmt: skip
+                      n_lost, 1.0, LO, HI, False)  # fmt: skip
+        tabled = st["extra"].copy()
+        fold_censored(st["s0"], st["s1"], tabled, st["prev"], loss, np.zeros(1, np.int64),
+                      np.full(1, -1, np.int64), np.zeros(1), np.zeros(1), floor_db, rho, var_g,
+                      n_lost, 1.0, LO, HI, True)  # fmt: skip
+        assert tabled[0, 0] == pytest.approx(extra[0, 0], abs=1e-4)
         p0 = st["s1"][0, 0] / st["s0"][0, 0]
         mean = rho * st["prev"][0, 0] + (1.0 - rho) * p0
         sd = math.sqrt(var_g + (1.0 - rho) ** 2 / st["s0"][0, 0])

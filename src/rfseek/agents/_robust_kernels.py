@@ -18,11 +18,14 @@ import numpy as np
 
 __all__ = ["fold_censored", "fold_reading", "log_likelihood", "ndtr"]
 
+
 SQRT1_2 = 1.0 / math.sqrt(2.0)
 DROP_NATS = 40.0  # log_likelihood: triples this far below the best are left out
 INSIDE_SDS = 8.3  # 1 − Φ(8.3) < 2^−53
 TABLE_STEPS = 128  # log_likelihood: table steps per standard deviation of P0
 TABLE_SDS = 40.0  # and its reach beyond the prior range [standard deviations]
+LOST_STEP_DB = 0.02  # fold_censored: table step [dB]
+LOST_REACH_DB = 80.0  # and its reach around the floor [dB]
 # Gauss–Hermite nodes and weights / √π (12 points) for the censored term's integral over
 # the local mean power.
 _GH_X, _GH_W = np.polynomial.hermite.hermgauss(12)
@@ -106,11 +109,25 @@ def fold_reading(
 
 
 @numba.njit(cache=True, nogil=True)
+def _log_lost(x_db: float, sd: float, n_lost: float) -> float:
+    """log E[(1 − exp(−10^((x_db − sd·Z)/10)))^n_lost], Z standard normal (Gauss–Hermite):
+    the log probability that n_lost Rayleigh samples all fall below a floor x_db [dB] above
+    their uncertain local mean."""
+    total = 0.0
+    for i in range(GH_X.shape[0]):
+        y = x_db - sd * GH_X[i]
+        lost = -math.expm1(-math.exp(y * (math.log(10.0) / 10.0)))
+        if lost > 0.0:
+            total += GH_W[i] * math.exp(n_lost * math.log(lost))
+    return math.log(max(total, 1e-300))
+
+
+@numba.njit(cache=True, nogil=True)
 def fold_censored(
     s0: np.ndarray, s1: np.ndarray, extra: np.ndarray, prev: np.ndarray, loss: np.ndarray,
     nlos_idx: np.ndarray, los_idx: np.ndarray, wall_db: np.ndarray, walls: np.ndarray,
     floor_db: float, rho: float, var_g: float, n_lost: float, weight: float, lo: float,
-    hi: float,
+    hi: float, shared_s0: bool,
 ) -> None:  # fmt: skip
     """Fold "``n_lost`` independent samples below the sensitivity" into ``extra``, in place.
 
@@ -119,13 +136,30 @@ def fold_censored(
     (``_p0_estimate``); a Rayleigh sample is lost iff its fade 10·log10(E) < c − g,
     c = floor_db + loss + L_w·W (floor_db: the sensitivity [dBm]), probability
     1 − exp(−10^((c − g)/10)). ``extra`` += weight·log E_g[(1 − exp(−10^((c − g)/10)))^n_lost]
-    (12-point Gauss–Hermite). The statistics S0..S2 and ``prev`` are left alone: the
-    censored epoch is a gap in the shadowing's chain (its information on P0 is not carried
-    to later readings: an approximation).
+    (``_log_lost``: 12-point Gauss–Hermite). The statistics S0..S2 and ``prev`` are left
+    alone: the censored epoch is a gap in the shadowing's chain (its information on P0 is not
+    carried to later readings: an approximation).
+
+    ``shared_s0`` (every S0 the same): the spread is the same for every element and the term
+    a function of x = c − mean alone, tabulated in steps of ``LOST_STEP_DB`` over
+    [−``LOST_REACH_DB``, ``LOST_REACH_DB``] + 6·spread and interpolated linearly; outside the
+    table, exact.
     """
     a = 1.0 - rho
     n_k, n_j = s1.shape
-    n_g = GH_X.shape[0]
+    use_table = shared_s0
+    table = np.empty(1)
+    first = 0.0
+    last = -1
+    if use_table:
+        _, p0_var = _p0_estimate(s0[0, 0], s1[0, 0], lo, hi)
+        sd_all = math.sqrt(var_g + a * a * p0_var)
+        first = -LOST_REACH_DB - 6.0 * sd_all
+        n_tab = math.ceil(2.0 * (LOST_REACH_DB + 6.0 * sd_all) / LOST_STEP_DB) + 2
+        table = np.empty(n_tab)
+        for i in range(n_tab):
+            table[i] = _log_lost(first + i * LOST_STEP_DB, sd_all, n_lost)
+        last = n_tab - 2
     for k in range(n_k):
         wk = walls[k]
         for j in range(n_j):
@@ -134,15 +168,15 @@ def fold_censored(
             wd = wall_db[j]
             c = (floor_db + loss[e, k]) + wd * wk
             p0, p0_var = _p0_estimate(s0[k, j], s1[k, j], lo, hi)
-            mean = rho * prev[k, j] + a * p0
-            sd = math.sqrt(var_g + a * a * p0_var)
-            total = 0.0
-            for i in range(n_g):
-                x_db = c - (mean + sd * GH_X[i])
-                lost = -math.expm1(-math.exp(x_db * (math.log(10.0) / 10.0)))
-                if lost > 0.0:
-                    total += GH_W[i] * math.exp(n_lost * math.log(lost))
-            extra[k, j] += weight * math.log(max(total, 1e-300))
+            x_db = c - (rho * prev[k, j] + a * p0)
+            pos = (x_db - first) / LOST_STEP_DB
+            if use_table and pos >= 0.0 and pos < last:
+                i = int(pos)
+                frac = pos - i
+                value = table[i] + frac * (table[i + 1] - table[i])
+            else:
+                value = _log_lost(x_db, math.sqrt(var_g + a * a * p0_var), n_lost)
+            extra[k, j] += weight * value
 
 
 @numba.njit(cache=True, nogil=True)

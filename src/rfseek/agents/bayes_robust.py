@@ -504,7 +504,7 @@ class RobustBayesNavigator(BayesNavigator):
             fold_censored(
                 self.s0, self.s1, self.extra, self._prev, loss, self._nlos_row, self._los_row,
                 self._wall_row, walls, self._floor_dbm, rho, var_g,
-                (1.0 - share) * n_eff_all, weight, lo, hi,
+                (1.0 - share) * n_eff_all, weight, lo, hi, params.residual_dof == 0.0,
             )  # fmt: skip
         if received == 0:
             return
