@@ -74,8 +74,9 @@ def realistic_preset() -> SweepConfig:
       Rayleigh in NLOS.
     - Success is physical: a sample within r_v = 5 m of the victim (the radius rule), since
       under walls and shadowing "P̄ above −40 dBm" no longer means "near the source".
-    - No receiver sensitivity (``--sensitivity-dbm`` adds one, docs/model.md §3.3, §9.8: the
-      navigators do not treat lost samples as censored yet, so the preset keeps none).
+    - No receiver sensitivity (``--sensitivity-dbm`` adds one, docs/model.md §3.3, §9.8:
+      only ``bayes-robust`` treats lost samples as censored so far, and every realistic table
+      is measured without one, so the preset keeps none).
     Speeds, windows, navigators and episodes are the paper preset's (*assumed* there).
     """
     return paper_preset().with_changes(
