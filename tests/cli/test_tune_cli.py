@@ -24,7 +24,7 @@ t_max_s = 200.0
 [tune]
 navigator = "q-varying"
 [tune.parameters.gamma]
-low = 0.5
+low = 0.2
 high = 0.99
 """
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rfseek.agents.tabular import TabularAgent
 from rfseek.experiments import build_cells, preset, read_summary, run_sweep
 from rfseek.experiments.calibration import DEFAULT_LABEL, pick_best
 from rfseek.experiments.presets import calibration_preset
@@ -17,7 +18,7 @@ def test_calibration_preset_varies_one_parameter_at_a_time() -> None:
     labels = [n.resolved_label for n in config.navigators]
     assert labels[0] == DEFAULT_LABEL and len(labels) == 13
     agents = {c.navigator: c.spec.agent for c in build_cells(config)}
-    assert agents["eps0.3"].epsilon == 0.3 and agents["eps0.3"].gamma == 0.9  # type: ignore[union-attr]
+    assert agents["eps0.3"].epsilon == 0.3 and agents["eps0.3"].gamma == TabularAgent().gamma  # type: ignore[union-attr]
     assert agents["fixed1"].learning_rate == "fixed"  # type: ignore[union-attr]
     assert all(v * w < 6.0 for v in config.speeds_mps for w in config.windows_s)
 

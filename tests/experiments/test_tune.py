@@ -15,6 +15,7 @@ import pytest
 
 pytest.importorskip("optuna")
 
+from rfseek.agents.tabular import TabularAgent
 from rfseek.engine import Summary
 from rfseek.errors import ConfigError, OutputError
 from rfseek.experiments import SweepStore, load_config, read_summary
@@ -44,13 +45,17 @@ navigator = "q-varying"
 startup_trials = 1
 {extra}
 [tune.parameters.alpha_best]
-low = 0.05
+low = 0.02
 high = 1.0
 log = true
 [tune.parameters.epsilon]
-low = 0.01
+low = 0.001
 high = 0.3
 """
+
+
+# The declared defaults of the tuned parameters (TabularAgent): trial 0, inside TOY's ranges.
+DEFAULTS = {"alpha_best": TabularAgent().alpha_best, "epsilon": TabularAgent().epsilon}
 
 
 def toy(extra: str = "") -> str:
@@ -71,7 +76,7 @@ def _trials(folder: Path) -> list[dict[str, str]]:
 def test_tune_config_reads_space_and_builds_trial_sweeps() -> None:
     cfg = loads_tune_config(toy())
     assert cfg.kinds == {"alpha_best": "float", "epsilon": "float"}
-    assert cfg.defaults() == {"alpha_best": 0.2, "epsilon": 0.1}
+    assert cfg.defaults() == DEFAULTS
     sweep = cfg.trial_config(7, {"alpha_best": 0.3, "epsilon": 0.02})
     assert sweep.name == "toy-tune-trial-0007"
     (nav,) = sweep.navigators
@@ -114,7 +119,7 @@ def test_tune_config_refuses_out_of_bounds_with_the_schema_rule() -> None:
         (toy().replace('navigator = "q-varying"', 'navigator = "q-varyin"'), "did you mean"),
         (toy("fixed = { epsilon = 0.2 }"), "both fixed and tuned"),
         (toy("fixed = { gamma = 2.0 }"), "gamma = 2.0: out of range"),
-        (toy().replace("low = 0.05", "low = 0.3"), "include_default: the default alpha_best"),
+        (toy().replace("low = 0.02", "low = 0.3"), "include_default: the default alpha_best"),
         (toy().replace("episodes = 6", "episodes = 0"), "episodes"),
     ],
 )
@@ -182,7 +187,7 @@ def test_run_tune_stores_trials_as_sweeps_and_writes_best(tmp_path: Path) -> Non
     cfg = loads_tune_config(toy())
     outcome = run_tune(cfg, tmp_path / "t", trials=3, workers=1)
     assert [r.index for r in outcome.trials] == [0, 1, 2]
-    assert outcome.trials[0].params == {"alpha_best": 0.2, "epsilon": 0.1}  # the default
+    assert outcome.trials[0].params == DEFAULTS  # the default
     assert outcome.best is not None and outcome.best.state == "complete"
     assert outcome.best.value == min(r.value for r in outcome.trials if r.state == "complete")
     for r in outcome.trials:

@@ -6,7 +6,7 @@ state indices (index = s − 1). Q-learning (Watkins):
 
     Q(s,a) ← Q(s,a) + α·[r + γ·max_a' Q(s',a') − Q(s,a)],   r = P̄_k − P̄_(k−1) [dB]
 
-with ε-greedy choice, ties broken uniformly at random, and α fixed or rising with s'.
+with ε-greedy choice, ties broken uniformly at random, and α fixed or a linear function of s'.
 """
 
 from __future__ import annotations
@@ -37,26 +37,28 @@ class TabularAgent:
     Args:
         kind: ``q`` (Q-learning) or ``random-walk`` (uniform heading each epoch, no learning).
         states: ``table1`` (10 RSS states, Table 1) or ``single`` (one state: Q is 1 × 8).
-        epsilon: exploration probability of ε-greedy [-] (0.1, *assumed*).
-        gamma: discount factor γ [-] (0.9, *assumed*).
-        learning_rate: ``fixed`` (α = ``alpha``) or ``varying`` (α rises with the signal).
+        epsilon: exploration probability of ε-greedy [-] (0.002, *assumed*, tuned).
+        gamma: discount factor γ [-] (0.35, *assumed*, tuned).
+        learning_rate: ``fixed`` (α = ``alpha``) or ``varying`` (α follows the state s').
         alpha: the fixed learning rate [-] (0.5 in the paper's text, 1 in its Fig. 4b).
-        alpha_worst: the varying schedule's α at s' = 10 [-].
-        alpha_best: its α at s' = 1 [-]; the schedule is linear in s' from ``alpha_worst`` at
-            s' = 10 to ``alpha_best`` at s' = 1 (*assumed*: the paper's is not given;
-            0.1 → 0.2 was chosen by the calibration study in the README, which beat the
-            first guess 0.1 → 1.0 in 5 of its 6 cells and lost none).
+        alpha_worst: the varying schedule's α at s' = 10 [-] (0.04, *assumed*, tuned).
+        alpha_best: its α at s' = 1 [-] (0.035, *assumed*, tuned); the schedule is linear in
+            s' from ``alpha_worst`` at s' = 10 to ``alpha_best`` at s' = 1 (the paper's is not
+            given). ε, γ and the schedule are the calibration study's round 5 (README,
+            "Calibration study"; docs/model.md §4.2): a rounded point of the Optuna plateau,
+            faster than the old 0.1 → 0.2, ε 0.1, γ 0.9 in 3 of its 6 cells on fresh seeds
+            (Holm p < 0.05) and slower in none. ε and γ are shared by every tabular learner.
         state_edges_dbm: the nine bin edges of Table 1, descending [dBm].
     """
 
     kind: str = "q"
     states: str = "table1"
-    epsilon: float = 0.1
-    gamma: float = 0.9
+    epsilon: float = 0.002
+    gamma: float = 0.35
     learning_rate: str = "varying"
     alpha: float = 0.5
-    alpha_worst: float = 0.1
-    alpha_best: float = 0.2
+    alpha_worst: float = 0.04
+    alpha_best: float = 0.035
     state_edges_dbm: tuple[float, ...] = TABLE1_EDGES_DBM
 
     def __post_init__(self) -> None:
