@@ -1,7 +1,8 @@
 """The calibration study: ε, γ and the α schedule of the Fig. 4a learner, and how to pick one.
 
-docs/model.md §4 marks ε = 0.1, γ = 0.9 and the varying-α schedule as *assumed* (its first guess:
-0.1 at s' = 10 rising to 1.0 at s' = 1; the study below moved the default to 0.1 → 0.2). The
+docs/model.md §4 marks ε, γ and the varying-α schedule as *assumed* (its first guess: ε 0.1, γ 0.9,
+α 0.1 at s' = 10 rising to 1.0 at s' = 1; rounds 1–3 moved α to 0.1 → 0.2, rounds 4–5 to the
+tuned 0.04 → 0.035, ε 0.002, γ 0.35). The
 ``calibration`` preset varies them one at a time around the current defaults (the ``default``
 navigator), on the paper's map, channel and speeds, at the windows where the paper's obstacle
 rule leaves the source reachable at every speed (v·T_S < 6 m). The preset itself is built
@@ -40,8 +41,8 @@ __all__ = [
 DEFAULT_LABEL = "default"
 CALIBRATION_WINDOWS_S = (0.5, 1.0)  # [s]: v·T_S ≤ 4 m at v ≤ 4 m/s, below the lattice limit
 CALIBRATION_EPISODES = 300  # per cell
-EPSILONS = (0.02, 0.05, 0.2, 0.3)  # besides the default 0.1
-GAMMAS = (0.5, 0.7, 0.99)  # besides the default 0.9
+EPSILONS = (0.02, 0.05, 0.2, 0.3)  # besides the default (0.1 when chosen)
+GAMMAS = (0.5, 0.7, 0.99)  # besides the default (0.9 when chosen)
 ALPHA_SCHEDULES: tuple[tuple[str, dict[str, object]], ...] = (
     ("alpha0.3-1", {"alpha_worst": 0.3, "alpha_best": 1.0}),
     ("alpha0.5-1", {"alpha_worst": 0.5, "alpha_best": 1.0}),
