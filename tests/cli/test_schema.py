@@ -75,12 +75,15 @@ def test_schema_run_rows_are_unchanged_by_the_generated_options(tmp_path: Path) 
     # sha256 of the same commands' CSV on main at 4ee5072, before the options were generated
     # (then spelled True/False with CRLF line ends), and of the cells' spelling since issue 14
     # (true/false, LF): the rows are the same, only the spelling changed.
+    # The learner's values of that time are written out (the defaults have moved since:
+    # calibration round 5), so the rows still compare with 4ee5072's.
+    old = ("--epsilon", "0.1", "--gamma", "0.9")
     cases = {
-        ("--episodes", "20", "--seed", "5"): (
+        ("--episodes", "20", "--seed", "5", *old, "--alpha-worst", "0.1", "--alpha-best", "0.2"): (
             "bc0919851fe79466911105fd1ac1acfb",
             "e7e96bdc6ee135da874ae3c12f21aa82",
         ),
-        ("--episodes", "10", "--alpha", "0.3", "--window-s", "0.5"): (
+        ("--episodes", "10", "--alpha", "0.3", "--window-s", "0.5", *old): (
             "6a78a66422639dad74560f1736984431",
             "c5620bb6bdfa65384b12a07780bd8909",
         ),

@@ -22,4 +22,5 @@ def test_shipped_configs_exist() -> None:
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.name for p in CONFIGS])
 def test_shipped_config_loads(path: Path) -> None:
     config = load_config(path)
-    assert config.episodes == 300 and len(config.navigators) >= 2
+    episodes = 1000 if path.name == "calibration-round5.toml" else 300  # round 5: confirmation
+    assert config.episodes == episodes and len(config.navigators) >= 2

@@ -275,7 +275,9 @@ def test_run_tune_resumes_a_trial_killed_mid_way_to_the_same_best(tmp_path: Path
     config = tmp_path / "toy.toml"
     config.write_text(toy())
     script = tmp_path / "kill.py"
-    script.write_text(textwrap.dedent(KILLER.format(trial=2, cells=2)))
+    # Killed after trial 2's first cell: every trial runs one cell at least (a trial may be
+    # pruned after it, which depends on the defaults of trial 0).
+    script.write_text(textwrap.dedent(KILLER.format(trial=2, cells=1)))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     killed = subprocess.run(
         [sys.executable, str(script), str(config), str(tmp_path / "k")],
@@ -283,7 +285,7 @@ def test_run_tune_resumes_a_trial_killed_mid_way_to_the_same_best(tmp_path: Path
     )  # fmt: skip
     assert killed.returncode == -9, killed.stderr.decode()
     cells = sorted(p.name for p in (tmp_path / "k" / "trials" / "trial-0002" / "cells").iterdir())
-    assert len([c for c in cells if c.endswith(".csv")]) == 2  # killed mid-trial
+    assert len([c for c in cells if c.endswith(".csv")]) == 1  # killed mid-trial
     cfg = loads_tune_config(config.read_text())
     resumed = run_tune(cfg, tmp_path / "k", trials=4, resume=True, workers=1)
     whole = run_tune(cfg, tmp_path / "w", trials=4, workers=1)
