@@ -249,7 +249,7 @@ t_max_s = 200.0
 [tune]
 navigator = "q-varying"
 [tune.parameters.gamma]
-low = 0.5
+low = 0.3
 high = 0.99
 """
 
@@ -277,7 +277,7 @@ def test_extras_tune_writes_best_and_resumes_without_redoing_trials(
     assert "2 trials run now" in first and "wrote T/best.toml" in first
     best = tomllib.loads((work / "T" / "best.toml").read_text())
     assert [n["label"] for n in best["navigators"]] == ["default", "tuned"]
-    assert 0.5 <= best["navigators"][1]["gamma"] <= 0.99
+    assert 0.3 <= best["navigators"][1]["gamma"] <= 0.99
     stored = _trial_files(work / "T")
     assert len({Path(name).parts[1] for name, _, _ in stored}) == 2
     again = " ".join(_ok(_run(*tune, "--trials", "2", "--resume", cwd=work)).split())

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from rfseek.agents import AGENTS
 from rfseek.agents.plugins import refresh_plugins
 
 from ..agents._plugin_helpers import EXAMPLE, EXAMPLE_SPEC, ROOT, install_example
@@ -170,7 +171,8 @@ def test_plugin_cli_help_lists_the_installed_navigators(
         )  # fmt: skip
         assert shown.returncode == 0, shown.stderr
         text = re.sub(r"-\s+", "-", " ".join(shown.stdout.split()))  # rich wraps at "-"
-        assert re.search(r"bayes-robust-nomap, best-of-k\b", text), text
+        last_builtin = list(AGENTS)[-1]  # the installed ones come after the built-ins
+        assert re.search(rf"{re.escape(last_builtin)}, best-of-k\b", text), text
         assert extra in text
 
 
