@@ -116,3 +116,41 @@ def test_fused_sense_leg_matches_the_general_rotation(n: int) -> None:
     np.testing.assert_array_equal(s.view(np.int64), ref.view(np.int64))
     assert acc == pytest.approx(float(np.sum(out)), abs=1e-9 * n)
     assert (x, y) == (xs[-1], ys[-1])
+
+
+def _fma_exact(a: float, b: float, c: float) -> float:
+    """a·b + c rounded once (exact rational arithmetic, then one rounding to float)."""
+    from fractions import Fraction
+
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def _sum_in_documented_order(values: list[float]) -> float:
+    """docs/model.md §2.4: eight lanes over the first 8·⌊N/8⌋ waves, the tree, then one by one."""
+    n8 = len(values) - len(values) % 8
+    total = 0.0
+    if n8:
+        lanes = list(values[:8])
+        for base in range(8, n8, 8):
+            for j in range(8):
+                lanes[j] += values[base + j]
+        s = lanes
+        total = ((s[0] + s[4]) + (s[2] + s[6])) + ((s[1] + s[5]) + (s[3] + s[7]))
+    for v in values[n8:]:
+        total += v
+    return total
+
+
+@pytest.mark.parametrize("waves", [3, 8, 13, 32, 33, 40])
+def test_rotation_follows_the_written_order_on_any_cpu(waves: int) -> None:
+    """rotate_and_power against a pure-Python evaluation of the documented order, bit for bit:
+    no reassociation is left for the compiler's choice of vector width (AVX2 vs AVX-512)."""
+    rng = np.random.default_rng(waves)
+    a = rng.normal(size=(4, waves))
+    expect_re = [_fma_exact(a[0, m], a[2, m], -(a[1, m] * a[3, m])) for m in range(waves)]
+    expect_im = [_fma_exact(a[0, m], a[3, m], a[1, m] * a[2, m]) for m in range(waves)]
+    sr, si = _sum_in_documented_order(expect_re), _sum_in_documented_order(expect_im)
+    power = rotate_and_power(a[0], a[1], a[2], a[3])
+    assert power == _fma_exact(si, si, sr * sr)
+    np.testing.assert_array_equal(a[0], np.array(expect_re))
+    np.testing.assert_array_equal(a[1], np.array(expect_im))

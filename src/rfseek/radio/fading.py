@@ -283,29 +283,127 @@ def step_rotors(
     _plane_waves(table, edx, edy, False, rot_re, rot_im, False)
 
 
-@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+# --- The rotation's arithmetic, written out ------------------------------------------------
+#
+# Every |h|² comes from one fixed order of operations, the same on any CPU: a reassociating
+# loop (fast-math "reassoc") lets LLVM pick the summation order from the host's vector width
+# and cost model, and an AVX2 host then sums the 32 waves differently from an AVX-512 one (at
+# rounding level; seen on AMD EPYC against the Intel Xeon the fused kernels below were written
+# on). The order is the one that vectorised loop took on the AVX-512 host (4-wide vectors, two
+# per trip), so results there are unchanged:
+#
+#   re' = fma(re, rot_re, −(im·rot_im)),  im' = fma(re, rot_im, im·rot_re)   (per wave)
+#   N ≥ 8: lane j = 0..7 over the waves m ≡ j (mod 8) of the first 8·⌊N/8⌋, in order;
+#          Σ = ((s_0 + s_4) + (s_2 + s_6)) + ((s_1 + s_5) + (s_3 + s_7)), then the remaining
+#          waves added one by one;
+#   N < 8: the waves added one by one;
+#   |h|² = fma(Σ_im, Σ_im, Σ_re²).
+
+
+@intrinsic
+def _fma_intrinsic(typingctx, a, b, c):
+    """a·b + c rounded once (LLVM's llvm.fma.f64)."""
+    if not all(t == nb_types.float64 for t in (a, b, c)):
+        return None
+    sig = nb_types.float64(nb_types.float64, nb_types.float64, nb_types.float64)
+
+    def codegen(context, builder, signature, args):
+        f64 = llvm_ir.DoubleType()
+        fma = cgutils.get_or_insert_function(
+            builder.module, llvm_ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64"
+        )
+        return builder.call(fma, args)
+
+    return sig, codegen
+
+
+def _fma_python(a: float, b: float, c: float) -> float:
+    """Pure Python (NUMBA_DISABLE_JIT=1): a·b + c, rounded twice (within 1e-9 dB of the JIT)."""
+    return a * b + c
+
+
+# Pure Python has no intrinsics: the JIT-free reference takes the twice-rounded form.
+fma = cast(
+    "Callable[[float, float, float], float]",
+    _fma_python if getattr(nb_config, "DISABLE_JIT", 0) else _fma_intrinsic,
+)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _rotate_wave(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    m: int,
+) -> tuple[float, float]:
+    """Advance phasor m by its rotor (the header's fma form); return the new phasor."""
+    a = re[m]
+    b = im[m]
+    na = fma(a, rot_re[m], -(b * rot_im[m]))
+    nb_ = fma(a, rot_im[m], b * rot_re[m])
+    re[m] = na
+    im[m] = nb_
+    return na, nb_
+
+
+@nb.njit(cache=True, nogil=True)
 def rotate_and_sum(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
     rot_re: npt.NDArray[np.float64],
     rot_im: npt.NDArray[np.float64],
 ) -> tuple[float, float]:
-    """Advance every phasor by its rotor; return Σ phasors (re, im): the complex gain h."""
+    """Advance every phasor by its rotor; return Σ phasors (re, im): the complex gain h, summed
+    in the order of the header above."""
+    n = re.shape[0]
+    n8 = n - n % 8
     sr = 0.0
     si = 0.0
-    for m in range(re.shape[0]):
-        a = re[m]
-        b = im[m]
-        na = a * rot_re[m] - b * rot_im[m]
-        nb_ = a * rot_im[m] + b * rot_re[m]
-        re[m] = na
-        im[m] = nb_
-        sr += na
-        si += nb_
+    if n8 > 0:
+        r0, i0 = _rotate_wave(re, im, rot_re, rot_im, 0)
+        r1, i1 = _rotate_wave(re, im, rot_re, rot_im, 1)
+        r2, i2 = _rotate_wave(re, im, rot_re, rot_im, 2)
+        r3, i3 = _rotate_wave(re, im, rot_re, rot_im, 3)
+        r4, i4 = _rotate_wave(re, im, rot_re, rot_im, 4)
+        r5, i5 = _rotate_wave(re, im, rot_re, rot_im, 5)
+        r6, i6 = _rotate_wave(re, im, rot_re, rot_im, 6)
+        r7, i7 = _rotate_wave(re, im, rot_re, rot_im, 7)
+        for base in range(8, n8, 8):
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base)
+            r0 += a
+            i0 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 1)
+            r1 += a
+            i1 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 2)
+            r2 += a
+            i2 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 3)
+            r3 += a
+            i3 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 4)
+            r4 += a
+            i4 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 5)
+            r5 += a
+            i5 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 6)
+            r6 += a
+            i6 += b
+            a, b = _rotate_wave(re, im, rot_re, rot_im, base + 7)
+            r7 += a
+            i7 += b
+        sr = ((r0 + r4) + (r2 + r6)) + ((r1 + r5) + (r3 + r7))
+        si = ((i0 + i4) + (i2 + i6)) + ((i1 + i5) + (i3 + i7))
+    for m in range(n8, n):
+        a, b = _rotate_wave(re, im, rot_re, rot_im, m)
+        sr += a
+        si += b
     return sr, si
 
 
-@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+@nb.njit(cache=True, nogil=True)
 def rotate_and_power(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -314,7 +412,7 @@ def rotate_and_power(
 ) -> float:
     """Advance every phasor by its rotor and return |Σ phasors|² (the power gain |h|²)."""
     sr, si = rotate_and_sum(re, im, rot_re, rot_im)
-    return sr * sr + si * si
+    return fma(si, si, sr * sr)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -340,8 +438,8 @@ def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> fl
 #   lane j = 0..7:  s_j = ((w_j + w_{8+j}) + w_{16+j}) + w_{24+j}            (re and im apart)
 #   Σ = ((s_0 + s_4) + (s_2 + s_6)) + ((s_1 + s_5) + (s_3 + s_7)),  |h|² = fma(Σ_im, Σ_im, Σ_re²)
 #
-# (LLVM's vectorisation of the reassociated loop: 4-wide vectors, two per trip, reduced by
-# halves). No fast-math flag is involved: the order is written out. ``rotate32_powers8`` keeps
+# (the order of ``rotate_and_sum`` above, for N = 32). No fast-math flag is involved: the
+# order is written out. ``rotate32_powers8`` keeps
 # the phasors in registers over eight samples, loading and storing them once.
 
 FUSED_WAVES = 32  # the table width the fused kernels are written for: N = 32, no LOS wave

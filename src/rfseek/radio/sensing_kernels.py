@@ -21,6 +21,7 @@ from .fading import (
     FUSED_STEPS,
     FUSED_WAVES,
     anchor_phasors,
+    fma,
     phasor_power,
     rotate32_power,
     rotate32_powers8,
@@ -251,7 +252,7 @@ def sense_leg(
     return acc, x, y
 
 
-@nb.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+@nb.njit(cache=True, nogil=True)
 def rotate_and_power_los(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -267,8 +268,8 @@ def rotate_and_power_los(
         m_last = re.shape[0] - 1
         sr -= re[m_last]
         si -= im[m_last]
-        return k_plus_1 * (sr * sr + si * si)
-    return sr * sr + si * si
+        return k_plus_1 * fma(si, si, sr * sr)
+    return fma(si, si, sr * sr)
 
 
 @nb.njit(cache=True, nogil=True)
