@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -41,3 +42,39 @@ def test_configure_picks_a_digest_folder(monkeypatch: pytest.MonkeyPatch, tmp_pa
     folder = Path(os.environ["NUMBA_CACHE_DIR"])
     assert folder.parent == tmp_path / "rfseek" / "numba" and folder.is_dir()
     assert folder.name == _numba_cache.source_digest(Path(_numba_cache.__file__).parent)
+
+
+def _cache_file(folder: Path) -> Any:
+    """numba's index and data files of one kernel, as one process sees them."""
+    from numba.core import caching
+
+    return caching.IndexDataCacheFile(str(folder), "kernel.step-1.py311", source_stamp=(1.0, 10))
+
+
+def test_numba_cache_is_guarded_once_rfseek_is_imported() -> None:
+    from numba.core import caching
+
+    assert caching.IndexDataCacheFile.save is _numba_cache._save
+
+
+def test_numba_cache_two_writers_never_leave_one_signature_naming_the_others_code(
+    tmp_path: Path,
+) -> None:
+    # Two processes compile different signatures of one kernel into a cold folder: B read the
+    # index before A wrote it, and A's data file lands last (numba's own save gave both the
+    # same file name ….1.nbc, so B's entry named A's machine code).
+    a, b = _cache_file(tmp_path), _cache_file(tmp_path)
+    stale = b._load_index()
+    late: list[tuple[str, object]] = []
+    a._save_data = lambda name, data: late.append((name, data))
+    a.save("signature A", "code A")
+    b._load_index = lambda: dict(stale)
+    b.save("signature B", "code B")
+    for name, data in late:
+        type(a)._save_data(a, name, data)
+    reader = _cache_file(tmp_path)
+    assert reader.load("signature B") == "code B"
+    assert reader.load("signature A") in (None, "code A")  # a lost entry: compiled again
+    again = _cache_file(tmp_path)
+    again.save("signature A", "code A")
+    assert (again.load("signature A"), again.load("signature B")) == ("code A", "code B")

@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     import pandas
 
 _numba_cache.configure()  # before any kernel is compiled or loaded
+_numba_cache.guard_concurrent_writers()
 
 from rfseek._version import __version__  # noqa: E402
 

@@ -5,14 +5,31 @@ kernel in one file calls a kernel in another that has changed, the stale machine
 be loaded. rfseek therefore points numba at a cache folder named by a digest of the whole
 package's source, so any edit starts a fresh cache. An explicit ``NUMBA_CACHE_DIR`` in the
 environment is respected as it is.
+
+numba's index is also unsafe when several processes fill one cold cache at once (a fresh
+clone under pytest-xdist, with test subprocesses beside the workers): each writer reads the
+index, picks the first free data file number and writes both back, so two processes compiling
+*different* signatures of one kernel both pick ``….1.nbc``, and the index can end up naming
+one signature's machine code for the other. numba then runs that code on the wrong argument
+types: a float array summed as int64 gave −6755399441055744 instead of 8.0; a scalar for an
+array is refused, other mixes read past an array. ``guard_concurrent_writers`` therefore
+names each data file by a digest of its index key (signature, target, bytecode), writes it
+before the index entry, and re-reads the index just before saving: a lost index entry only
+costs a recompile, and an entry can only name its own code.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.abc
+import importlib.machinery
 import os
+import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 
 def source_digest(package_dir: Path) -> str:
@@ -43,3 +60,57 @@ def configure() -> None:
             sys.modules["numba"].config.CACHE_DIR = str(folder)
     except AttributeError:  # pragma: no cover - numba without a config module
         pass
+
+
+_CACHING = "numba.core.caching"
+
+
+def _key_number(key: object) -> int:
+    """A number for a cache entry's data file, the same in every process for the same key."""
+    return int(hashlib.sha256(repr(key).encode()).hexdigest()[:15], 16)
+
+
+def _save(self: Any, key: object, data: object) -> None:
+    """``IndexDataCacheFile.save`` that cannot mismatch a key and its data file (see above)."""
+    data_name = self._data_name(_key_number(key))
+    self._save_data(data_name, data)  # first: an index entry never names a missing file
+    overloads = self._load_index()  # re-read just before writing: drop as little as possible
+    if overloads.get(key) != data_name:
+        overloads[key] = data_name
+        self._save_index(overloads)
+
+
+def _patch(caching: ModuleType) -> None:
+    caching.IndexDataCacheFile.save = _save
+
+
+class _PatchOnImport(importlib.abc.MetaPathFinder):
+    """Patches numba's cache index when numba imports it (``import rfseek`` stays numba-free)."""
+
+    def find_spec(
+        self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
+    ) -> importlib.machinery.ModuleSpec | None:
+        if fullname != _CACHING:
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.machinery.PathFinder.find_spec(fullname, path)
+        loader = spec.loader if spec is not None else None
+        if spec is None or not isinstance(loader, importlib.abc.Loader):
+            return spec
+        exec_module = loader.exec_module
+
+        def exec_and_patch(module: ModuleType) -> None:
+            exec_module(module)
+            _patch(module)
+
+        loader.exec_module = exec_and_patch  # type: ignore[method-assign]
+        return spec
+
+
+def guard_concurrent_writers() -> None:
+    """Make numba's on-disk cache safe for processes that fill one folder at once."""
+    caching = sys.modules.get(_CACHING)
+    if caching is not None:
+        _patch(caching)
+    elif not any(isinstance(f, _PatchOnImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _PatchOnImport())
