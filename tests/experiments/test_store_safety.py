@@ -136,6 +136,49 @@ def test_sweep_sigterm_raises_terminated_and_restores_the_handler() -> None:
     assert signal.getsignal(signal.SIGTERM) == before
 
 
+class _SignalsItself:
+    """A monitor that sends its own process ``signals`` at the first episode, then goes on."""
+
+    def __init__(self, *signals: int) -> None:
+        self.signals = list(signals)
+        self.reported: list[int] = []
+
+    def start(self, total_episodes: int, done_episodes: int) -> None:
+        pass
+
+    def cell(self, cell_id: str) -> None:
+        pass
+
+    def advance(self, episodes: int) -> None:
+        while self.signals:
+            os.kill(os.getpid(), self.signals.pop(0))
+        self.reported.append(episodes)  # an interrupt raised at once never gets here
+
+
+@pytest.mark.parametrize(
+    ("signum", "raised"), [(signal.SIGTERM, Terminated), (signal.SIGINT, KeyboardInterrupt)]
+)
+def test_sweep_signal_is_raised_after_the_episode_not_inside_it(
+    tmp_path: Path, signum: int, raised: type[KeyboardInterrupt]
+) -> None:
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    monitor = _SignalsItself(signum)
+    with pytest.raises(raised) as info:
+        run_sweep(_small(), tmp_path / "o", workers=1, monitor=monitor)
+    assert type(info.value) is raised
+    assert monitor.reported == [1]  # the code the signal landed in ran to its end
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
+    assert not list((tmp_path / "o" / "cells").glob("*.csv"))
+    assert json.loads((tmp_path / "o" / "manifest.json").read_text())["runs"][-1]["interrupted"]
+
+
+def test_sweep_second_signal_stops_at_once(tmp_path: Path) -> None:
+    monitor = _SignalsItself(signal.SIGINT, signal.SIGTERM)
+    with pytest.raises(Terminated):
+        run_sweep(_small(), tmp_path / "o", workers=1, monitor=monitor)
+    assert monitor.reported == []
+
+
 def test_sweep_interrupt_keeps_cells_and_ends_the_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

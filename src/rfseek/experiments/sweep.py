@@ -34,6 +34,7 @@ __all__ = [
     "Terminated",
     "run_cell",
     "run_sweep",
+    "signals_between_episodes",
     "sigterm_as_interrupt",
 ]
 
@@ -60,6 +61,61 @@ def sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def _raised_by(signum: int) -> KeyboardInterrupt:
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+@contextmanager
+def signals_between_episodes() -> Iterator[Callable[[], None]]:
+    """While inside, SIGINT and SIGTERM are only noted; the yielded check raises them.
+
+    The local sweep calls the check after each episode, so the interrupt (``KeyboardInterrupt``
+    or ``Terminated``) is raised where the episode's results are written, never inside numba's
+    compiler or cache loader, a lock's wait, a file write or the store's bookkeeping. A second
+    signal raises at once. On a normal exit a noted signal is raised; the previous handlers are
+    restored either way. Outside the main thread the check never raises.
+    """
+    noted: list[int] = []
+
+    def check() -> None:
+        if noted:
+            raise _raised_by(noted[0])
+
+    if threading.current_thread() is not threading.main_thread():
+        yield check
+        return
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        noted.append(signum)
+        if len(noted) > 1:  # asked twice: stop now
+            raise _raised_by(signum)
+
+    previous = [(s, signal.signal(s, note)) for s in (signal.SIGINT, signal.SIGTERM)]
+    try:
+        yield check
+    finally:
+        for number, handler in previous:
+            signal.signal(number, handler)
+    check()
+
+
+class _Checked:
+    """A monitor that raises a noted signal after each episode it reports."""
+
+    def __init__(self, monitor: SweepMonitor, check: Callable[[], None]) -> None:
+        self.monitor, self.check = monitor, check
+
+    def start(self, total_episodes: int, done_episodes: int) -> None:
+        self.monitor.start(total_episodes, done_episodes)
+
+    def cell(self, cell_id: str) -> None:
+        self.monitor.cell(cell_id)
+
+    def advance(self, episodes: int) -> None:
+        self.monitor.advance(episodes)
+        self.check()
 
 
 class SweepMonitor(Protocol):
@@ -156,8 +212,10 @@ def run_sweep(
     each task on ``workers`` threads (default 1: a dask worker runs as many cells at once as
     it has threads). On ``KeyboardInterrupt`` (and SIGTERM, raised as ``Terminated``) the
     finished cells and their summary are kept, the run's end is recorded in the manifest and
-    the interrupt propagates. The store's lock is held until the sweep returns or fails.
-    Damaged cell files are reported through ``on_warning`` and run again.
+    the interrupt propagates. Local backend: a signal during a cell is acted on after the
+    episode running (``signals_between_episodes``; a second one at once), and a cell whose
+    last episode had finished is stored first. The store's lock is held until the sweep
+    returns or fails. Damaged cell files are reported through ``on_warning`` and run again.
 
     ``common_stream`` (``rfseek compare``): every cell draws from stream () instead of its
     own, so episode i of every cell flies the same fading field (common random numbers).
@@ -219,11 +277,12 @@ def _run_pending(
                     continue
                 mon.cell(cell.cell_id)
                 start = time.perf_counter()
-                rows = run_cell(
-                    cell.spec, config.episodes, config.seed, cell.stream, workers=workers,
-                    monitor=mon,
-                )  # fmt: skip
-                store.write_cell(cell, rows)
+                with signals_between_episodes() as check:  # a signal stops after an episode
+                    rows = run_cell(
+                        cell.spec, config.episodes, config.seed, cell.stream, workers=workers,
+                        monitor=_Checked(mon, check),
+                    )  # fmt: skip
+                    store.write_cell(cell, rows)  # a signal noted meanwhile: raised after it
                 walls[cell.cell_id] = time.perf_counter() - start
                 ran.append(cell.cell_id)
         else:
