@@ -78,3 +78,43 @@ def test_numba_cache_two_writers_never_leave_one_signature_naming_the_others_cod
     again = _cache_file(tmp_path)
     again.save("signature A", "code A")
     assert (again.load("signature A"), again.load("signature B")) == ("code A", "code B")
+
+
+INSIDE_THE_COMPILER = """
+def inside():
+    os.kill(os.getpid(), signal.SIGTERM)
+    deadline = time.monotonic() + 0.3
+    while time.monotonic() < deadline:  # the signal is due here, many times over
+        pass
+    return "finished"
+"""
+
+
+def test_a_signal_landing_in_the_compiler_is_raised_once_outside_it() -> None:
+    import os
+    import signal
+    import time
+
+    from rfseek.errors import Terminated
+
+    where: list[str] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        where.append(frame.f_globals["__name__"])
+        _numba_cache.raise_outside_compiler(signum, frame, Terminated)
+
+    compiler: dict[str, Any] = {"__name__": "numba.core.pretend", "os": os, "time": time}
+    compiler["signal"] = signal
+    exec(INSIDE_THE_COMPILER, compiler)
+    done: list[str] = []
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        with pytest.raises(Terminated):
+            done.append(compiler["inside"]())
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:  # the signal comes back here, outside
+                pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert done == ["finished"]  # the compiler's work was not cut
+    assert where[0] == "numba.core.pretend" and where[-1] == __name__

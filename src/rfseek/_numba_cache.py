@@ -16,19 +16,24 @@ array is refused, other mixes read past an array. ``guard_concurrent_writers`` t
 names each data file by a digest of its index key (signature, target, bytecode), writes it
 before the index entry, and re-reads the index just before saving: a lost index entry only
 costs a recompile, and an entry can only name its own code.
+
+``raise_outside_compiler`` keeps signal handlers' exceptions out of numba's and llvmlite's
+Python code (the compiler, the cache loader, LLVM objects' destructors).
 """
 
 from __future__ import annotations
 
+import _thread
 import hashlib
 import importlib.abc
 import importlib.machinery
 import os
 import sys
 import tempfile
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import ModuleType
+from types import FrameType, ModuleType
 from typing import Any
 
 
@@ -114,3 +119,35 @@ def guard_concurrent_writers() -> None:
         _patch(caching)
     elif not any(isinstance(f, _PatchOnImport) for f in sys.meta_path):
         sys.meta_path.insert(0, _PatchOnImport())
+
+
+COMPILER_MODULES = ("numba", "llvmlite")
+REDELIVER_S = 0.02  # a signal that landed in the compiler comes back this much later [s]
+
+
+def in_compiler(frame: FrameType | None) -> bool:
+    """Whether ``frame`` or a caller of it runs numba's or llvmlite's Python code."""
+    while frame is not None:
+        name = frame.f_globals.get("__name__", "")
+        if name.split(".", 1)[0] in COMPILER_MODULES:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def raise_outside_compiler(
+    signum: int, frame: FrameType | None, exception: Callable[[], BaseException]
+) -> None:
+    """Raise ``exception()`` from a signal handler, unless the signal landed in the compiler.
+
+    An exception raised inside numba's compiler or cache loader, or in an LLVM object's
+    destructor (seen: ``Exception ignored in: ObjectRef.__del__ … Terminated``: the SIGTERM
+    was swallowed and the run went on), can leave LLVM objects half built or half disposed,
+    or vanish. There the signal is delivered again ``REDELIVER_S`` later (``interrupt_main``
+    calls the same handler in the main thread), until it lands outside.
+    """
+    if not in_compiler(frame):
+        raise exception()
+    timer = threading.Timer(REDELIVER_S, _thread.interrupt_main, args=(signum,))
+    timer.daemon = True
+    timer.start()

@@ -207,7 +207,8 @@ def test_sweep_command_stops_on_sigint_and_prints_how_to_resume(tmp_path: Path) 
         text=True,
     )
     try:
-        deadline = time.monotonic() + 120.0
+        # 300 s: a cold numba cache on a busy machine took over 120 s to the first cell
+        deadline = time.monotonic() + 300.0
         while not (out / "cells").is_dir() or not list((out / "cells").glob("*.csv")):
             assert proc.poll() is None and time.monotonic() < deadline, "no cell stored"
             time.sleep(0.01)

@@ -25,6 +25,7 @@ from rich.console import Console
 from rich.markup import escape
 from typer._click import exceptions as click_exceptions  # typer's vendored click
 
+from rfseek._numba_cache import raise_outside_compiler
 from rfseek.errors import (
     EXIT_INTERRUPTED,
     EXIT_RUNTIME,
@@ -64,12 +65,12 @@ _SIGNALS_SEEN: list[int] = []  # typer turns KeyboardInterrupt into exit 130: re
 
 def _raise_terminated(signum: int, frame: FrameType | None) -> None:
     _SIGNALS_SEEN.append(signum)
-    raise Terminated(f"signal {signum}")
+    raise_outside_compiler(signum, frame, lambda: Terminated(f"signal {signum}"))
 
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
     _SIGNALS_SEEN.append(signum)
-    raise KeyboardInterrupt
+    raise_outside_compiler(signum, frame, KeyboardInterrupt)
 
 
 def _error(message: str) -> None:

@@ -21,6 +21,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, Literal, Protocol
 
+from rfseek._numba_cache import raise_outside_compiler
 from rfseek.engine import EpisodeSpec, default_workers, run_batch
 from rfseek.errors import ConfigError, RfseekError, Terminated
 
@@ -54,7 +55,7 @@ def sigterm_as_interrupt() -> Iterator[None]:
         return
 
     def handler(signum: int, frame: FrameType | None) -> None:
-        raise Terminated()
+        raise_outside_compiler(signum, frame, Terminated)
 
     previous = signal.signal(signal.SIGTERM, handler)
     try:
@@ -89,8 +90,8 @@ def signals_between_episodes() -> Iterator[Callable[[], None]]:
 
     def note(signum: int, frame: FrameType | None) -> None:
         noted.append(signum)
-        if len(noted) > 1:  # asked twice: stop now
-            raise _raised_by(signum)
+        if len(noted) > 1:  # asked twice: stop now (outside the compiler)
+            raise_outside_compiler(signum, frame, lambda: _raised_by(signum))
 
     previous = [(s, signal.signal(s, note)) for s in (signal.SIGINT, signal.SIGTERM)]
     try:
