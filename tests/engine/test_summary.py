@@ -9,7 +9,7 @@ import pytest
 from scipy import stats
 from scipy.stats import _binomtest
 
-from rfseek.engine.summary import wilson_interval
+from rfseek.engine.summary import mean_interval, wilson_interval
 
 N_MAX = 2000
 
@@ -63,3 +63,13 @@ def test_wilson_interval_at_the_edges_is_exactly_zero_and_one() -> None:
 def test_wilson_interval_of_no_episodes_is_nan() -> None:
     lo, hi = wilson_interval(0, 0)
     assert np.isnan(lo) and np.isnan(hi)
+
+
+def test_mean_interval_never_reaches_below_zero_and_keeps_the_t_bounds_above() -> None:
+    mean, low, high = mean_interval(np.array([1.0, 100.0]))
+    half = stats.t.ppf(0.975, 1) * np.std([1.0, 100.0], ddof=1) / math.sqrt(2)
+    assert mean - half < 0  # the symmetric t-interval reaches below zero here
+    assert (mean, low, high) == (50.5, 0.0, pytest.approx(50.5 + half, rel=1e-15))
+    wide = np.array([40.0, 50.0, 60.0])
+    half = stats.t.ppf(0.975, 2) * 10.0 / math.sqrt(3)
+    assert mean_interval(wide) == pytest.approx((50.0, 50.0 - half, 50.0 + half), rel=1e-15)

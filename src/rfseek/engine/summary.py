@@ -70,7 +70,11 @@ def wilson_interval(successes: int, n: int) -> tuple[float, float]:
 
 
 def mean_interval(values: npt.NDArray[np.float64]) -> tuple[float, float, float]:
-    """Mean and Student-t 95 % interval (NaN bounds for fewer than two values)."""
+    """Mean and Student-t 95 % interval of times (NaN bounds for fewer than two values).
+
+    The lower bound is clipped at 0: a time cannot be negative, and a few widely spread
+    values (two episodes, 1 s and 100 s) put the symmetric t-interval's lower end below it.
+    """
     k = values.shape[0]
     if k == 0:
         return (math.nan, math.nan, math.nan)
@@ -78,7 +82,7 @@ def mean_interval(values: npt.NDArray[np.float64]) -> tuple[float, float, float]
     if k < 2:
         return (mean, math.nan, math.nan)
     half = float(stats.t.ppf(0.975, k - 1)) * float(values.std(ddof=1)) / math.sqrt(k)
-    return (mean, mean - half, mean + half)
+    return (mean, max(0.0, mean - half), mean + half)
 
 
 def censored_median(times: npt.NDArray[np.float64]) -> tuple[float, float, float]:
