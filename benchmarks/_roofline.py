@@ -20,7 +20,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from rfseek.radio.fading import Fading, anchor_phasors, step_rotors
-from rfseek.radio.sensing import Channel, sense_window, sensor_of
+from rfseek.radio.sensing import NO_ROTOR_SLOT, Channel, sense_window, sensor_of
 
 FMA_LATENCY_CYCLES = 4
 
@@ -113,7 +113,7 @@ def _windows(sensor, table, rng, epochs: int, n: int) -> float:  # type: ignore[
         ux, uy = math.cos(0.7 * e), math.sin(0.7 * e)
         acc += sense_window(
             sensor, table, rng, None, scratch, 117.75, 72.75, 30.0, 30.0, 0.0, ux, uy, 1.0, 1.0,
-            1.0, n, out,
+            1.0, n, out, NO_ROTOR_SLOT,
         )  # fmt: skip
     return acc
 

@@ -18,7 +18,7 @@ import pytest
 
 from rfseek.radio import Channel, Fading, PathLoss
 from rfseek.radio.fading import anchor_phasors, rotate_and_power, step_rotors
-from rfseek.radio.sensing import Sensor, rss_line, sense_window, sensor_of
+from rfseek.radio.sensing import NO_ROTOR_SLOT, Sensor, rss_line, sense_window, sensor_of
 
 N_REALISATIONS = 64
 N_STEPS = 100_000
@@ -64,7 +64,7 @@ def windows_batch(
         ux, uy = math.cos(heading), math.sin(heading)
         acc += sense_window(
             sensor, table, rng, None, scratch, 117.75, 72.75, x, y, float(w), ux, uy, 1.0, 1.0,
-            1.0, n, out,
+            1.0, n, out, NO_ROTOR_SLOT,
         )  # fmt: skip
         x += ux
         y += uy

@@ -27,7 +27,7 @@ import pytest
 from scipy import special, stats
 
 from rfseek.radio import Channel, Fading, PathLoss
-from rfseek.radio.sensing import rss_line, sense_window, sensor_of
+from rfseek.radio.sensing import NO_ROTOR_SLOT, rss_line, sense_window, sensor_of
 from rfseek.radio.site import no_site
 
 N = 32
@@ -234,7 +234,7 @@ def test_fading_window_average_bias_of_independent_samples(average: str) -> None
         means = np.array([
             sense_window(
                 sensor, field.table, rng, no_site(), scratch, *source, *uav, 0.0, 1.0, 0.0,
-                0.0, 1.0, window_s, k, np.empty(0),
+                0.0, 1.0, window_s, k, np.empty(0), NO_ROTOR_SLOT,
             )
             for _ in range(n_windows)
         ])  # fmt: skip

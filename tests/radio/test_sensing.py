@@ -25,8 +25,10 @@ from rfseek.radio import (
 from rfseek.radio.fading import anchor_phasors, phasor_power, rotate_and_power, step_rotors
 from rfseek.radio.sensing import (
     ANCHOR_BLOCK,
+    NO_ROTOR_SLOT,
     POWER_FLOOR,
     LineTrace,
+    rotor_scratch,
     rss_line,
     sense_leg,
     sense_window,
@@ -211,8 +213,8 @@ def test_sensing_window_mean_does_not_depend_on_keeping_the_samples(
 ) -> None:
     channel, field = make(model=model, seed=10, average="linear" if linear else "db")
     geometry = (-20.0, 14.0, 12.0, -5.0, 7.5, 0.6, -0.8, 2.0, 2.0, 1.0, 100)
-    kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(100))
-    not_kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(0))
+    kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(100), NO_ROTOR_SLOT)
+    not_kept = sense_window(*_kernel_args(channel, field), *geometry, np.empty(0), NO_ROTOR_SLOT)
     assert kept == not_kept
 
 
@@ -580,3 +582,37 @@ def test_samples_per_window_rounds_halves_up() -> None:
     assert Channel(sample_rate_hz=10.0).samples_per_window(0.25) == 3  # 2.5 → 3, not 2
     assert Channel(sample_rate_hz=10.0).samples_per_window(0.01) == 1  # at least one
     assert Channel().samples_per_window(1.5) == 150
+
+
+@pytest.mark.parametrize("domain", ["spatial", "temporal"])
+def test_sense_window_rotor_cache_is_bit_identical_to_fresh_rotors(domain: str) -> None:
+    """Windows through one episode's rotor cache (every heading, moving and hovering, in a
+    random order, each heading several times) give the samples and averages of windows that
+    compute their rotors afresh, bit for bit; the cache fills one slot per step used."""
+    from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS
+
+    channel = Channel()
+    field = Fading(domain=domain).draw(np.random.default_rng(3))
+    sensor = sensor_of(channel, field)
+    cached = rotor_scratch(field.table.shape[1], N_HEADINGS)
+    fresh = np.empty((4, field.table.shape[1]))
+    order = np.random.default_rng(4).integers(0, N_HEADINGS, 40)
+    n, speed, window = 100, 1.0, 1.0
+    for e, heading in enumerate(order):
+        ux, uy = HEADING_UX[heading], HEADING_UY[heading]
+        flown = 0.37 if e % 5 == 0 else speed * window  # some windows end hovering
+        x0, y0, t0 = 10.0 + 0.3 * e, 20.0 - 0.2 * e, float(e)
+        out_c, out_f = np.empty(n), np.empty(n)
+        args = (17.0, 9.0, x0, y0, t0, ux, uy, flown, speed, window, n)
+        rng_c, rng_f = np.random.default_rng(e), np.random.default_rng(e)
+        got = sense_window(sensor, field.table, rng_c, None, cached, *args, out_c, int(heading))
+        want = sense_window(sensor, field.table, rng_f, None, fresh, *args, out_f, NO_ROTOR_SLOT)
+        assert got == want
+        np.testing.assert_array_equal(out_c.view(np.int64), out_f.view(np.int64))
+    slots = cached[4::2, 0]
+    filled = ~np.isnan(slots)
+    if domain == "temporal":
+        assert filled.tolist() == [False] * N_HEADINGS + [True]
+    else:
+        assert filled[:N_HEADINGS].tolist() == [h in set(order) for h in range(N_HEADINGS)]
+        assert filled[N_HEADINGS]  # the hover rotors

@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
-from rfseek.radio.sensing import Sensor, sense_window
+from rfseek.radio.sensing import Sensor, rotor_scratch, sense_window
 from rfseek.radio.site import Site
 from rfseek.world.geometry import (
     HEADING_UX,
@@ -134,6 +134,13 @@ class EpisodeOutcome(NamedTuple):
 
 
 @nb.njit(cache=True, nogil=True)
+def episode_scratch(table: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The sensor's work space for one episode on ``table``, with its per-heading rotor cache
+    (``radio.sensing_kernels.rotor_scratch``): allocate one per episode, never share it."""
+    return rotor_scratch(table.shape[1], N_HEADINGS)
+
+
+@nb.njit(cache=True, nogil=True)
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
 ) -> tuple[int, float, int]:
@@ -194,8 +201,9 @@ def epoch(
 
     ``table`` (4, M) and ``site`` are the episode's drawn channel: its fading waves and its
     site terms (walls, shadowing: ``radio/site.py``), or None — the paper's channel, for
-    which numba compiles the sensor without any site term. ``scratch`` is (4, M) work space for the
-    phasors. Returns (x', y', heading flown, metres flown, re-draws, window-averaged RSS
+    which numba compiles the sensor without any site term. ``scratch`` is (4, M) work space for
+    the phasors, or the episode's ``episode_scratch`` (which also caches the rotors per
+    heading). Returns (x', y', heading flown, metres flown, re-draws, window-averaged RSS
     [dBm], smallest squared sample distance to the source [m²]). The epoch always lasts
     ``p.window_s``.
     """
@@ -207,7 +215,7 @@ def epoch(
     )
     mean = sense_window(
         sensor, table, rng, site, scratch, p.source_x_m, p.source_y_m, x, y, t_s, ux, uy, flown,
-        p.speed_mps, p.window_s, p.n_samples, samples_out,
+        p.speed_mps, p.window_s, p.n_samples, samples_out, a,
     )  # fmt: skip
     min_d2 = closest_sample_d2(p, x, y, ux, uy, flown)
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
@@ -364,7 +372,7 @@ def run_episode(
     the paper's rule it is the success time, under the radius rule the paper's event.
     """
     n = p.n_samples
-    scratch = np.empty((4, table.shape[1]))
+    scratch = episode_scratch(table)
     first, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
         p, table, site, rng, scratch, samples_out[0:n]
     )

@@ -44,7 +44,7 @@ from rfseek.radio.site import Site
 from rfseek.world.distance import geodesic_field
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 
-from .kernel import EpisodeParams, first_step, step
+from .kernel import EpisodeParams, episode_scratch, first_step, step
 from .spec import EpisodeSpec
 
 __all__ = ["CompiledRunner", "compiled_runner", "run_gradient_episode", "run_texplore_episode"]
@@ -67,7 +67,7 @@ def run_gradient_episode(
     settle_epochs: int,
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``gradient`` (``GradientNavigator``), as ``run_python_episode``."""
-    scratch = np.empty((4, table.shape[1]))
+    scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     step_m = p.speed_mps * p.window_s
     state = np.zeros(4)
@@ -143,7 +143,7 @@ def run_texplore_episode(
     ``reward_bound_db`` NaN: R_b from the model's range of rewards times ``horizon``
     (Σ_(d<D) γ^d, computed by the caller as ``TexploreNavigator.reward_bound`` does).
     """
-    scratch = np.empty((4, table.shape[1]))
+    scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     x_exp = np.zeros((memory, 2), dtype=np.int64)
     r_exp = np.zeros(memory)
@@ -300,7 +300,7 @@ def run_bayes_episode(
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
     as ``run_python_episode``."""
-    scratch = np.empty((4, table.shape[1]))
+    scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     step_m = p.speed_mps * p.window_s
     ny, nx = p.walls.shape

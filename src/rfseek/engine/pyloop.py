@@ -22,6 +22,7 @@ from .kernel import (
     EpisodeParams,
     Epoch,
     FirstEpoch,
+    episode_scratch,
     first_step,
     step,
 )
@@ -42,7 +43,7 @@ def run_python_episode(
     the compiled loop's) and the navigator (for its final Q-table or belief)."""
     nav = agent.navigator(spec.navigator_view, rng)
     n = params.n_samples
-    scratch = np.empty((4, table.shape[1]))
+    scratch = episode_scratch(table)
     window = np.empty(n)
     first = FirstEpoch._make(first_step(params, table, site, rng, scratch, window))
     chosen, x, y, t = first.heading_chosen, first.x_m, first.y_m, first.time_s

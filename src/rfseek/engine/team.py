@@ -37,7 +37,7 @@ import numpy.typing as npt
 from rfseek.agents.team_base import SOURCE_MOTIONS, TeamAgent, TeamEpochResult, TeamView
 from rfseek.errors import ConfigError, RunError
 from rfseek.params import MAX_SOURCES, MAX_UAVS, WALK_SPEED_MPS
-from rfseek.radio.sensing import Sensor, sense_window
+from rfseek.radio.sensing import NO_ROTOR_SLOT, Sensor, sense_window
 from rfseek.radio.site import Site
 from rfseek.world import FloorPlan, shortest_flight
 from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS
@@ -101,7 +101,7 @@ def sense_source(
     )
     mean = sense_window(
         sensor, table, rng, site, scratch, p.source_x_m, p.source_y_m, x, y, t_s, ux, uy,
-        flown_m, p.speed_mps, p.window_s, p.n_samples, samples_out,
+        flown_m, p.speed_mps, p.window_s, p.n_samples, samples_out, NO_ROTOR_SLOT,
     )  # fmt: skip
     return mean, closest_sample_d2(p, x, y, ux, uy, flown_m)
 

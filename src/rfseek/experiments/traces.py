@@ -125,7 +125,7 @@ def floor_flight_traces(
     from rfseek.plots.rss import SpeedTrace
     from rfseek.radio.pathloss import pathloss_db_from_d2
     from rfseek.radio.sensing import LineTrace, sensor_of
-    from rfseek.radio.sensing_kernels import sense_window
+    from rfseek.radio.sensing_kernels import NO_ROTOR_SLOT, sense_window
     from rfseek.radio.site import site_terms_at
     from rfseek.world.crossings import crossing_field
 
@@ -164,7 +164,7 @@ def floor_flight_traces(
         sense_window(
             sensor_of(channel, drawn)._replace(lines=site_fields.lines), table, rng, site,
             scratch, sx, sy, x_start - step_m * ux, y_start - step_m * uy, -dt_s, ux, uy,
-            step_m * n_samples, float(v), window_s, n_samples, rss,
+            step_m * n_samples, float(v), window_s, n_samples, rss, NO_ROTOR_SLOT,
         )  # fmt: skip
         index = np.arange(n_samples, dtype=np.int64)
         along = step_m * index.astype(np.float64)  # [m]

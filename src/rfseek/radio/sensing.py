@@ -38,11 +38,13 @@ from .sensing_kernels import (
     DB_PER_NEPER_POWER,
     FACTOR_MAX,
     FACTOR_MIN,
+    NO_ROTOR_SLOT,
     POWER_FLOOR,
     PRODUCT_MAX,
     PRODUCT_MIN,
     Sensor,
     iid_power,
+    rotor_scratch,
     sense_leg,
     sense_line,
     sense_window,
@@ -55,6 +57,7 @@ __all__ = [
     "DB_PER_NEPER_POWER",
     "FACTOR_MAX",
     "FACTOR_MIN",
+    "NO_ROTOR_SLOT",
     "POWER_FLOOR",
     "PRODUCT_MAX",
     "PRODUCT_MIN",
@@ -64,6 +67,7 @@ __all__ = [
     "WindowReading",
     "average_window",
     "iid_power",
+    "rotor_scratch",
     "rss_direct",
     "rss_line",
     "sense_leg",
@@ -144,6 +148,7 @@ def window_rss(
         sensor_of(channel, fading_field), fading_field.table, rng, site, scratch,
         float(source_m[0]), float(source_m[1]),
         float(start_m[0]), float(start_m[1]), t0_s, ux, uy, length, speed_mps, window_s, n, out,
+        NO_ROTOR_SLOT,
     )  # fmt: skip
     elapsed = window_s * np.arange(1, n + 1) / n  # (n,) [s] since t0
     along = np.minimum(speed_mps * elapsed, length)

@@ -34,6 +34,7 @@ from .site import Site, cell_run, node_run, run_cap
 
 __all__ = [
     "ANCHOR_BLOCK",
+    "NO_ROTOR_SLOT",
     "POWER_FLOOR",
     "Sensor",
     "iid_power",
@@ -61,6 +62,49 @@ POWER_FLOOR = 1e-30  # |h|² floor before the log: −300 dB, far below any real
 FACTOR_MIN, FACTOR_MAX = 1e-30, 1e30
 PRODUCT_MIN, PRODUCT_MAX = 1e-250, 1e250
 DB_PER_NEPER_POWER = 10.0 / math.log(10.0)
+
+# The rotor cache (``rotor_scratch``): a window's rotors exp(j·k·Δ) depend only on the step Δ,
+# which within one episode is one of the headings' v·T_S/n·(cos, sin) or a hover's 0 (spatial),
+# or v·T_S/n along the time axis (temporal). ``sense_window`` computes each once per episode
+# into its slot of the scratch and reads it back later: the same function of the same numbers,
+# so the samples are bit for bit those of a rotor computed every window.
+PHASOR_ROWS = 4  # scratch rows 0-3: phasors re, im and the uncached rotors re, im
+NO_ROTOR_SLOT = -1  # ``sense_window``'s slot for a step it must not cache
+
+
+@nb.njit(cache=True, nogil=True)
+def rotor_scratch(n_waves: int, n_headings: int) -> npt.NDArray[np.float64]:
+    """Work space for ``sense_window`` with a rotor cache of one episode (one fading table).
+
+    (PHASOR_ROWS + 2·(n_headings + 1), n_waves): the phasor rows, then slot h = 0 … n_headings − 1
+    for the moving rotors of heading h (spatial fields) and the last slot for the hover rotors
+    (spatial) or the one rotor of a temporal field; a slot is empty while its first entry is
+    NaN. Use it for one table only: the cache is keyed by heading, not by table.
+    """
+    scratch = np.empty((PHASOR_ROWS + 2 * (n_headings + 1), n_waves))
+    scratch[PHASOR_ROWS:, :] = math.nan
+    return scratch
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_rotors(
+    table: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
+    slot: int,
+    edx: float,
+    edy: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The rotors of step (edx, edy): from the cache slot (filled on first use), or computed
+    into scratch rows 2, 3 without a slot (``NO_ROTOR_SLOT``, or a scratch without a cache)."""
+    n_slots = (scratch.shape[0] - PHASOR_ROWS) // 2
+    if slot < 0 or slot >= n_slots or scratch.shape[1] == 0:
+        step_rotors(table, edx, edy, scratch[2], scratch[3])
+        return scratch[2], scratch[3]
+    rot_re = scratch[PHASOR_ROWS + 2 * slot]
+    rot_im = scratch[PHASOR_ROWS + 2 * slot + 1]
+    if math.isnan(rot_re[0]):
+        step_rotors(table, edx, edy, rot_re, rot_im)
+    return rot_re, rot_im
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -452,6 +496,7 @@ def sense_window(
     window_s: float,
     n: int,
     out: npt.NDArray[np.float64],
+    heading: int,
 ) -> float:
     """Window-averaged RSS [dBm] of one epoch: fly ``flown_m`` along (ux, uy), then hover.
 
@@ -459,7 +504,8 @@ def sense_window(
     reached by then (the UAV stops after ``flown_m`` and hovers for the rest of the window).
     The phasors are anchored directly at the epoch's start, so every epoch is exact to
     rounding. Samples go to ``out`` when it has room for n of them. ``scratch`` (4, M) is work
-    space for the phasors and their rotors.
+    space for the phasors and their rotors; a ``rotor_scratch`` of the episode also caches the
+    rotors per ``heading`` (the index of (ux, uy); ``NO_ROTOR_SLOT``: not cached).
 
     With a receiver sensitivity on ``site`` (docs/model.md §3.3) the reading is the average
     over the received samples (those at or above it; the lost ones are stored as NaN), and an
@@ -469,19 +515,22 @@ def sense_window(
         sensor.lines, sensor.p_tx_dbm, sensor.generator, sensor.iid_sigma
     )  # fmt: skip
     temporal, linear = sensor.temporal, sensor.linear
-    re, im, rot_re, rot_im = scratch[0], scratch[1], scratch[2], scratch[3]
+    re, im = scratch[0], scratch[1]
     dt = window_s / n
     step = speed_mps * dt
+    hover_slot = (scratch.shape[0] - PHASOR_ROWS) // 2 - 1  # the cache's last slot (-1: none)
     n_move = n if step * n <= flown_m else int(flown_m / step)
     # Effective coordinates: the position (spatial) or (v·t, 0) (temporal).
     if temporal:
         ex, ey, edx, edy = speed_mps * t0_s, 0.0, step, 0.0
         hdx, hdy = step, 0.0
+        slot = hover_slot if heading >= 0 else NO_ROTOR_SLOT
     else:
         ex, ey, edx, edy = x0, y0, step * ux, step * uy
         hdx, hdy = 0.0, 0.0
+        slot = heading
     anchor_phasors(table, ex, ey, re, im)
-    step_rotors(table, edx, edy, rot_re, rot_im)
+    rot_re, rot_im = _window_rotors(table, scratch, slot, edx, edy)
     if site is not None:
         acc, x, y, received = _sense_leg_site(
             lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
@@ -502,7 +551,9 @@ def sense_window(
             anchor_phasors(table, speed_mps * (t0_s + n_move * dt), 0.0, re, im)
         else:
             anchor_phasors(table, x_stop, y_stop, re, im)
-        step_rotors(table, hdx, hdy, rot_re, rot_im)
+        rot_re, rot_im = _window_rotors(
+            table, scratch, hover_slot if heading >= 0 else NO_ROTOR_SLOT, hdx, hdy
+        )
         if site is not None:
             acc2, _, _, received2 = _sense_leg_site(
                 lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
