@@ -528,7 +528,7 @@ def sense_window(
     else:
         ex, ey, edx, edy = x0, y0, step * ux, step * uy
         hdx, hdy = 0.0, 0.0
-        slot = heading
+        slot = heading if heading < hover_slot else NO_ROTOR_SLOT  # never the hover's slot
     anchor_phasors(table, ex, ey, re, im)
     rot_re, rot_im = _window_rotors(table, scratch, slot, edx, edy)
     if site is not None:
