@@ -81,7 +81,8 @@ def test_bench_navigator_two_threads(benchmark, name: str) -> None:  # type: ign
 
 def main(argv: list[str]) -> None:
     """Old against new on the same episodes, alternated, CPU time (for a busy machine), then
-    1 against 2 threads (wall time). ``python benchmarks/test_bench_navigators.py 4 bayes``"""
+    1 against 2 threads (wall time, the fastest of three alternated runs each).
+    ``python benchmarks/test_bench_navigators.py 4 bayes``"""
     n = int(argv[0])
     for name in argv[1:] or NAVIGATORS:
         spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
@@ -104,15 +105,16 @@ def main(argv: list[str]) -> None:
                 runner(params, table, site, rng)
                 new_s += time.process_time() - t0
                 epochs += out.epochs
-        walls = []
-        for workers in (1, 2):
-            t0 = time.perf_counter()
-            run_batch(spec, 2 * n, seed=1, workers=workers)
-            walls.append(time.perf_counter() - t0)
+        walls: dict[int, list[float]] = {1: [], 2: []}
+        for _ in range(3):  # alternated; the fastest of each (a tiny batch is noisy)
+            for workers in (1, 2):
+                t0 = time.perf_counter()
+                run_batch(spec, 2 * n, seed=1, workers=workers)
+                walls[workers].append(time.perf_counter() - t0)
         print(
             f"{name}: {epochs} epochs; Python loop {epochs / old_s:.3g} epochs/s, compiled "
             f"{epochs / new_s:.3g} epochs/s: {old_s / new_s:.2f}x; 2 threads vs 1 "
-            f"{walls[0] / walls[1]:.2f}x",
+            f"{min(walls[1]) / min(walls[2]):.2f}x",
             flush=True,
         )
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from rfseek.agents import TexploreAgent, make_agent
 from rfseek.agents.base import EpochResult
 from rfseek.agents.texplore import fit_tree_table, uct_plan
+from rfseek.agents.texplore_plan import MAX_TABLE_ROLLOUTS, ucb_table, uct_plan_with
 from rfseek.engine import EpisodeSpec
 from rfseek.errors import ConfigError
 from rfseek.world import builtin_map
@@ -67,6 +70,33 @@ def test_uct_plans_through_the_state_model() -> None:
     q = uct_plan(reward, np.cumsum(nxt, axis=2), 0, 2000, 6, 0.99, 0.5, 0.05,
                  np.random.default_rng(3))  # fmt: skip
     assert int(np.argmax(q)) == 1
+
+
+def test_ucb_table_holds_the_bonus_the_planner_computes() -> None:
+    table = ucb_table(50)
+    assert table.shape == (51 * 51,)
+    for big, small in ((1, 1), (8, 1), (8, 8), (37, 5), (50, 50)):
+        assert table[big * 51 + small] == math.sqrt(math.log(float(big)) / float(small))
+    assert ucb_table(MAX_TABLE_ROLLOUTS + 1).shape == (0,)  # above it: computed in place
+
+
+@pytest.mark.parametrize(("n_states", "n_rollouts", "depth"), [(1, 100, 10), (10, 300, 4)])
+def test_uct_plan_with_its_table_equals_the_bonus_computed(
+    n_states: int, n_rollouts: int, depth: int
+) -> None:
+    rng = np.random.default_rng(8)
+    for trial in range(5):
+        reward = rng.normal(size=(n_states, 8))
+        nxt = rng.random((n_states, 8, n_states))
+        cdf = np.cumsum(nxt / nxt.sum(axis=2, keepdims=True), axis=2)
+        cdf[..., -1] = 1.0
+        args = (reward, cdf, n_states // 2, n_rollouts, depth, 0.99, 3.0, 0.05)
+        r_table, r_plain = np.random.default_rng(trial), np.random.default_rng(trial)
+        tabled = uct_plan_with(*args, r_table, ucb_table(n_rollouts))
+        computed = uct_plan_with(*args, r_plain, np.empty(0))
+        np.testing.assert_array_equal(tabled, computed)
+        assert r_table.random() == r_plain.random()  # the same draws, as many
+        np.testing.assert_array_equal(uct_plan(*args, np.random.default_rng(trial)), tabled)
 
 
 def _result(state: int, heading: int, reward_db: float, first: bool = False) -> EpochResult:

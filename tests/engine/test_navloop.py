@@ -19,7 +19,9 @@ from rfseek.agents._compiled_bayes import (
     LOOP_LOG10,
     LOOP_NDTR,
     blas_order_holds,
+    log_posterior,
     pairwise_sum,
+    saturation_holds,
     ufunc1,
     ufunc2,
     ufunc_loops,
@@ -151,6 +153,34 @@ def test_numpy_loops_called_from_numba_match_the_ufuncs() -> None:
         out = np.empty(n)
         ufunc2(loops, LOOP_HYPOT, x, y, out, n)
         np.testing.assert_array_equal(out, np.hypot(x, y))
+
+
+def test_saturation_holds_here() -> None:
+    # Where this fails, log_posterior evaluates exp and ndtr on every hypothesis.
+    assert saturation_holds()
+
+
+@pytest.mark.parametrize("estimate_p_tx", [False, True])
+def test_log_posterior_saturated_equals_every_element_evaluated(estimate_p_tx: bool) -> None:
+    rng = np.random.default_rng(6)
+    loops = ufunc_loops()
+    n_h = 3100
+    log_prior = np.log(np.full(n_h, 1.0 / n_h))
+    work = np.empty(4 * n_h)
+    for s0, spread in ((0.0, 1.0), (0.02, 5.0), (3.0, 40.0), (40.0, 400.0)):
+        # s1/s0 spread over and beyond the P_tx range: saturated and unsaturated hypotheses
+        s1 = s0 * rng.normal(0.0, spread, n_h)
+        s2 = s1 * s1 / max(s0, 1e-9) + rng.uniform(0.0, 50.0 * spread, n_h)
+        full, cut = np.empty(n_h), np.empty(n_h)
+        args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+        log_posterior(*args, full, False)
+        log_posterior(*args, cut, True)
+        np.testing.assert_array_equal(cut, full)
+        if s0 > 1.0:  # both sides of the cuts were taken
+            underflow = full - full.max() < -746.0
+            assert underflow.any() and not underflow.all()
+            z_high = (20.0 - s1 / s0) * np.sqrt(s0)
+            assert (z_high >= 9.0).any() and (z_high < 9.0).any()
 
 
 def test_compiled_runner_covers_every_parameter_of_texplore() -> None:

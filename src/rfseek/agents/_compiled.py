@@ -14,8 +14,8 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek.world.distance import MIN_STEP_M
-from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment_blocked
+from rfseek.world.distance import feasible_moves, heading_flight
+from rfseek.world.geometry import N_HEADINGS
 
 from .texplore_trees import _grow_tree
 
@@ -33,37 +33,6 @@ __all__ = [
 
 # The gradient climber's state vector (float64 (4,)): heading, trend [dB], hold, falling.
 G_HEADING, G_TREND, G_HOLD, G_FALLING = 0, 1, 2, 3
-
-
-@nb.njit(cache=True, nogil=True)
-def feasible_moves(
-    walls: npt.NDArray[np.bool_],
-    cell_m: float,
-    x_m: float,
-    y_m: float,
-    step_m: float,
-    stop_rule: bool,
-    stop_margin_m: float,
-    feasible: npt.NDArray[np.bool_],
-    ex: npt.NDArray[np.float64],
-    ey: npt.NDArray[np.float64],
-) -> None:
-    """``world.distance.heading_moves`` into (8,) outputs: feasible, end x, end y [m]."""
-    for a in range(N_HEADINGS):
-        if stop_rule:
-            reach = free_distance(
-                walls, cell_m, x_m, y_m, HEADING_UX[a], HEADING_UY[a], step_m + stop_margin_m
-            )
-            flown = max(0.0, min(step_m, reach - stop_margin_m))
-            feasible[a] = flown >= MIN_STEP_M
-        else:
-            flown = step_m
-            feasible[a] = not segment_blocked(
-                walls, cell_m, x_m, y_m, x_m + step_m * HEADING_UX[a],
-                y_m + step_m * HEADING_UY[a],
-            )  # fmt: skip
-        ex[a] = x_m + flown * HEADING_UX[a]
-        ey[a] = y_m + flown * HEADING_UY[a]
 
 
 # -- gradient ---------------------------------------------------------------------------
@@ -103,15 +72,8 @@ def heading_free(
     stop_margin_m: float,
     a: int,
 ) -> bool:
-    """Heading ``a`` is feasible from (x_m, y_m): ``feasible_moves``' test for one heading."""
-    if stop_rule:
-        reach = free_distance(
-            walls, cell_m, x_m, y_m, HEADING_UX[a], HEADING_UY[a], step_m + stop_margin_m
-        )
-        return max(0.0, min(step_m, reach - stop_margin_m)) >= MIN_STEP_M
-    return not segment_blocked(
-        walls, cell_m, x_m, y_m, x_m + step_m * HEADING_UX[a], y_m + step_m * HEADING_UY[a]
-    )
+    """Heading ``a`` is feasible from (x_m, y_m) (``world.distance.heading_flight``)."""
+    return heading_flight(walls, cell_m, x_m, y_m, step_m, stop_rule, stop_margin_m, a)[0]
 
 
 @nb.njit(cache=True, nogil=True)

@@ -14,6 +14,11 @@ do its filter update and its planner on arrays, with the same results bit for bi
   tail rule). ``blas_order_holds()`` checks the latter against ``@`` on this machine at
   first use; where it does not hold (another BLAS build), ``engine.navloop`` keeps these
   navigators on the Python loop.
+- **Constants where the loops saturate**: exp(x) is +0 for x ≤ −746 and SciPy's ndtr is 1
+  for x ≥ 9 and 0 for x ≤ −40, so ``log_posterior`` calls those loops only on the other
+  elements (once the posterior has concentrated, few). ``saturation_holds()`` checks the
+  constants and that a loop's value does not depend on an element's place in the buffer;
+  where it fails every element is evaluated.
 - **The same distance fields**: the geodesic field of each MAP target comes from
   ``world.distance.geodesic_field`` (SciPy's Dijkstra, cached), fetched under the GIL only
   when the target changes (a numba ``objmode`` block).
@@ -48,13 +53,21 @@ __all__ = [
     "log_posterior",
     "mean_pathloss_db",
     "pairwise_sum",
+    "saturation_holds",
     "ufunc1",
+    "ufunc1_unsaturated",
     "ufunc2",
     "ufunc_loops",
 ]
 
 LOOP_LOG10, LOOP_EXP, LOOP_HYPOT, LOOP_NDTR, LOOP_LOG = 0, 1, 2, 3, 4
-_UFUNCS = ((np.log10, 1), (np.exp, 1), (np.hypot, 2), (special.ndtr, 1), (np.log, 1))
+_UFUNCS: tuple[tuple[Any, int], ...] = (
+    (np.log10, 1),
+    (np.exp, 1),
+    (np.hypot, 2),
+    (special.ndtr, 1),
+    (np.log, 1),
+)
 _CAPSULE = b"numpy_1.24_ufunc_call_info"
 
 
@@ -381,6 +394,79 @@ def mean_pathloss_db(
     gemv_cols(loss, n_h, mm, wts, out)
 
 
+# Where NumPy's and SciPy's loops return a constant: exp(x) = +0 for x ≤ −746 (below
+# ln 2^−1075), ndtr(x) = 1 for x ≥ 9 (1 − Φ(9) < 2^−54) and 0 for x ≤ −40 (Φ(−40) <
+# 2^−1075). ``saturation_holds()`` checks each on this machine before the loop relies on it.
+EXP_ZERO_BELOW = -746.0
+NDTR_ONE_ABOVE = 9.0
+NDTR_ZERO_BELOW = -40.0
+MASS_FLOOR = 1e-300  # BayesNavigator.log_posterior's floor of the P_tx prior mass
+
+
+@nb.njit(cache=True, nogil=True)
+def ufunc1_unsaturated(
+    loops: npt.NDArray[np.int64],
+    which: int,
+    x: npt.NDArray[np.float64],
+    n: int,
+    low: float,
+    low_value: float,
+    high: float,
+    high_value: float,
+) -> None:
+    """x[:n] = f(x[:n]) in place by NumPy's loop ``which``, calling it only where
+    low < x < high (or NaN): at or below ``low`` f is ``low_value``, at or above ``high``
+    it is ``high_value`` (the constants the loop returns there: ``saturation_holds``)."""
+    index = np.empty(n, dtype=np.int64)
+    packed = np.empty(n)
+    k = 0
+    for i in range(n):
+        v = x[i]
+        if v <= low:
+            x[i] = low_value
+        elif v >= high:
+            x[i] = high_value
+        else:
+            index[k] = i
+            packed[k] = v
+            k += 1
+    if k:
+        ufunc1(loops, which, packed, packed, k)
+        for j in range(k):
+            x[index[j]] = packed[j]
+
+
+@functools.cache
+def saturation_holds(n: int = 1031) -> bool:
+    """True if NumPy's exp and SciPy's ndtr loops return the constants ``log_posterior``
+    assumes beyond its cuts, and if ``ufunc1_unsaturated`` gives their loops' values for
+    every element, bit for bit (elementwise loops whose result does not depend on where an
+    element sits in the buffer)."""
+    loops = ufunc_loops()
+    rng = np.random.default_rng(20261221)
+    beyond = np.concatenate([-np.logspace(np.log10(746.0), 300, 4000), [EXP_ZERO_BELOW]])
+    if np.any(np.exp(beyond) != 0.0) or np.any(np.signbit(np.exp(beyond))):
+        return False
+    above = np.concatenate([np.logspace(np.log10(NDTR_ONE_ABOVE), 300, 4000), [np.inf]])
+    below = np.concatenate([-np.logspace(np.log10(-NDTR_ZERO_BELOW), 300, 4000), [-np.inf]])
+    if np.any(special.ndtr(above) != 1.0) or np.any(special.ndtr(below) != 0.0):
+        return False
+    if np.any(np.signbit(special.ndtr(below))) or np.any(np.log(np.ones(3)) != 0.0):
+        return False
+    cases = (  # (loop, ufunc, inputs, low, f(low), high, f(high))
+        (LOOP_EXP, np.exp, rng.uniform(-1500.0, 5.0, n), EXP_ZERO_BELOW, 0.0, np.inf, np.inf),
+        (LOOP_NDTR, special.ndtr, rng.uniform(-60.0, 20.0, n), NDTR_ZERO_BELOW, 0.0,
+         NDTR_ONE_ABOVE, 1.0),
+    )  # fmt: skip
+    for which, ufunc, x, low, low_value, high, high_value in cases:
+        x[::97] = np.nan
+        got = x.copy()
+        ufunc1_unsaturated(loops, which, got, n, low, low_value, high, high_value)
+        if not np.array_equal(got, ufunc(x), equal_nan=True):
+            return False
+    return True
+
+
 @nb.njit(cache=True, nogil=True)
 def log_posterior(
     loops: npt.NDArray[np.int64],
@@ -394,8 +480,13 @@ def log_posterior(
     hi_dbm: float,
     work: npt.NDArray[np.float64],
     out: npt.NDArray[np.float64],
+    saturate: bool = False,
 ) -> None:
-    """``BayesNavigator.log_posterior`` into ``out`` (K,); ``work`` holds at least 4·K."""
+    """``BayesNavigator.log_posterior`` into ``out`` (K,); ``work`` holds at least 4·K.
+
+    ``saturate`` (where ``saturation_holds()``): exp and ndtr are evaluated only where they
+    are not constant (most hypotheses once the posterior has concentrated), the same values.
+    """
     n_h = s1.shape[0]
     log_l = work[:n_h]
     if s0 == 0.0:
@@ -409,11 +500,22 @@ def log_posterior(
             m = s1[i] / s0
             zh[i] = (hi_dbm - m) / s
             zl[i] = (lo_dbm - m) / s
-        ufunc1(loops, LOOP_NDTR, zh, zh, n_h)
-        ufunc1(loops, LOOP_NDTR, zl, zl, n_h)
+        if saturate:
+            for z in (zh, zl):
+                ufunc1_unsaturated(
+                    loops, LOOP_NDTR, z, n_h, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0
+                )
+        else:
+            ufunc1(loops, LOOP_NDTR, zh, zh, n_h)
+            ufunc1(loops, LOOP_NDTR, zl, zl, n_h)
         for i in range(n_h):
-            zh[i] = max(zh[i] - zl[i], 1e-300)
-        ufunc1(loops, LOOP_LOG, zh, zh, n_h)
+            zh[i] = max(zh[i] - zl[i], MASS_FLOOR)
+        if saturate:  # mass lies in [floor, 1]: log 1 = 0, the floor's log once
+            floor = np.full(1, MASS_FLOOR)
+            ufunc1(loops, LOOP_LOG, floor, floor, 1)
+            ufunc1_unsaturated(loops, LOOP_LOG, zh, n_h, MASS_FLOOR, floor[0], 1.0, 0.0)
+        else:
+            ufunc1(loops, LOOP_LOG, zh, zh, n_h)
         for i in range(n_h):
             log_l[i] = -0.5 * (s2[i] - s1[i] * (s1[i] / s0)) + zh[i]
     else:
@@ -427,7 +529,10 @@ def log_posterior(
     shifted = work[3 * n_h : 4 * n_h]
     for i in range(n_h):
         shifted[i] = log_l[i] - top
-    ufunc1(loops, LOOP_EXP, shifted, shifted, n_h)
+    if saturate:
+        ufunc1_unsaturated(loops, LOOP_EXP, shifted, n_h, EXP_ZERO_BELOW, 0.0, math.inf, math.inf)
+    else:
+        ufunc1(loops, LOOP_EXP, shifted, shifted, n_h)
     norm = top + math.log(pairwise_sum(shifted, 0, n_h))
     for i in range(n_h):
         out[i] = log_l[i] - norm

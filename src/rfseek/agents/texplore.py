@@ -39,7 +39,7 @@ from rfseek.errors import ConfigError, check_choice, check_positive
 
 from .base import EpochResult, Navigator
 from .tabular import TABLE1_EDGES_DBM
-from .texplore_plan import uct_plan
+from .texplore_plan import ucb_table, uct_plan, uct_plan_with
 from .texplore_trees import N_ACTIONS, TreeTable, fit_tree_table
 
 if TYPE_CHECKING:
@@ -132,6 +132,7 @@ class TexploreNavigator(Navigator):
         self.next_cdf = np.zeros((n_states, N_ACTIONS, n_states))
         self._stay_model()
         self.since_fit = 0
+        self._bonus = ucb_table(int(params.n_rollouts))  # the planner's UCB table, per episode
 
     def _stay_model(self) -> None:
         """The model before any experience: reward 0, the state does not change."""
@@ -232,9 +233,9 @@ class TexploreNavigator(Navigator):
     def choose(self, rng: np.random.Generator) -> int:
         """The heading with the best value planned by UCT over the learned model."""
         p = self.params
-        q = uct_plan(
+        q = uct_plan_with(
             self.reward, self.next_cdf, self.s, int(p.n_rollouts), int(p.max_depth),
-            float(p.gamma), self.reward_bound(), float(p.uct_lambda), rng,
+            float(p.gamma), self.reward_bound(), float(p.uct_lambda), rng, self._bonus,
         )  # fmt: skip
         best = np.flatnonzero(q >= q.max() - 1e-12)
         return int(best[0] if best.shape[0] == 1 else rng.choice(best))

@@ -13,6 +13,7 @@ navigators hold the GIL, so their batches go to spawned processes, in chunks.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import multiprocessing
 import os
@@ -20,7 +21,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +46,8 @@ RESULT_COLUMNS = (
     "oracle_time_s",
     "time_ratio",
 )
+T = TypeVar("T")
+
 STATE1_COLUMN = "state1_time_s"  # appended under the radius rule only (docs/model.md §5.2)
 
 
@@ -201,6 +204,41 @@ def _python_chunk(
     return run_batch(spec, n, seed, first_episode=first, stream=stream, workers=1)
 
 
+def _python_chunk_at(
+    spec: EpisodeSpec, seed: int, stream: tuple[int, ...], first: int, n: int
+) -> BatchResult:
+    """``_python_chunk`` with the chunk's bounds last (``run_chunks_on_processes``' form)."""
+    return _python_chunk(spec, n, seed, first, stream)
+
+
+def run_chunks_on_processes(
+    chunk: Callable[[int, int], T],
+    first: int,
+    n: int,
+    n_workers: int,
+    progress: Callable[[int], None] | None,
+) -> list[T]:
+    """Items ``first .. first + n − 1`` in up to 4·``n_workers`` runs of consecutive items on
+    spawned processes: ``chunk(lo, count)`` (picklable: a module-level function or a
+    ``functools.partial`` of one) returns the part of items lo .. lo + count − 1. Returns
+    the parts in the order they finished; ``progress`` gets each part's item count."""
+    n_chunks = min(n, 4 * n_workers)
+    bounds = first + np.linspace(0, n, n_chunks + 1).round().astype(int)
+    parts = []
+    context = multiprocessing.get_context("spawn")  # never fork a threaded parent
+    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
+        futures = {
+            pool.submit(chunk, int(lo), int(hi - lo)): int(hi - lo)
+            for lo, hi in itertools.pairwise(bounds)
+            if hi > lo
+        }
+        for future in as_completed(futures):
+            parts.append(future.result())
+            if progress is not None:
+                progress(futures[future])
+    return parts
+
+
 def _run_python_batch(
     spec: EpisodeSpec,
     n_episodes: int,
@@ -224,21 +262,8 @@ def _run_python_batch(
         rest = run_batch(spec, rest_n, seed, first_episode=rest_first, stream=stream,
                          workers=1, progress=progress)  # fmt: skip
         return _merge([head, rest])
-    n_chunks = min(rest_n, 4 * n_workers)
-    bounds = rest_first + np.linspace(0, rest_n, n_chunks + 1).round().astype(int)
-    parts = [head]
-    context = multiprocessing.get_context("spawn")  # never fork a threaded parent
-    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
-        futures = {
-            pool.submit(_python_chunk, spec, int(hi - lo), seed, int(lo), stream): int(hi - lo)
-            for lo, hi in itertools.pairwise(bounds)
-            if hi > lo
-        }
-        for future in as_completed(futures):
-            parts.append(future.result())
-            if progress is not None:
-                progress(futures[future])
-    return _merge(parts)
+    chunk = functools.partial(_python_chunk_at, spec, seed, stream)
+    return _merge([head, *run_chunks_on_processes(chunk, rest_first, rest_n, n_workers, progress)])
 
 
 def _merge(parts: list[BatchResult]) -> BatchResult:

@@ -32,12 +32,13 @@ from rfseek.agents._compiled_bayes import (
     field_at,
     log_posterior,
     mean_pathloss_db,
+    saturation_holds,
     ufunc_loops,
 )
 from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
 from rfseek.agents.gradient import GradientAgent
 from rfseek.agents.texplore import TexploreAgent
-from rfseek.agents.texplore_plan import uct_plan
+from rfseek.agents.texplore_plan import ucb_table, uct_plan_with
 from rfseek.agents.texplore_trees import N_ACTIONS
 from rfseek.agents.view import NavigatorView
 from rfseek.radio.site import Site
@@ -158,6 +159,7 @@ def run_texplore_episode(
                 next_cdf[s0, a0, k] = 1.0
     since_fit = 0
     s_model = 0
+    bonus = ucb_table(n_rollouts)
     chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
         p, table, site, rng, scratch, window
     )
@@ -199,9 +201,9 @@ def run_texplore_episode(
             bound = max((reward_model.max() - reward_model.min()) * horizon, 1e-9)
         else:
             bound = reward_bound_db
-        q = uct_plan(
+        q = uct_plan_with(
             reward_model, next_cdf, s_model, n_rollouts, max_depth, gamma, bound, uct_lambda,
-            rng,
+            rng, bonus,
         )  # fmt: skip
         top = q.max() - 1e-12
         n_best = 0
@@ -297,6 +299,7 @@ def run_bayes_episode(
     lo_dbm: float,
     hi_dbm: float,
     revisit_penalty: float,
+    saturate: bool,
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
     as ``run_python_episode``."""
@@ -361,7 +364,7 @@ def run_bayes_episode(
         # BayesNavigator.choose: descend the geodesic field to the MAP hypothesis.
         log_posterior(
             loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
-            log_post,
+            log_post, saturate,
         )  # fmt: skip
         target = cell_index[np.argmax(log_post)]
         if target != goal:
@@ -451,10 +454,12 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     lines = np.asarray(nav._lines, dtype=np.float64)
     spatial = view.channel.fading.domain == "spatial"
     lo, hi = (float(v) for v in agent.p_tx_range_dbm)
+    saturate = saturation_holds()
     return lambda p, table, site, rng: run_bayes_episode(
         p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
         grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
         bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi, float(agent.revisit_penalty),
+        saturate,
     )  # fmt: skip
 
 

@@ -22,11 +22,9 @@ the sources' positions and walks come from a child generator of the same mission
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -49,7 +47,7 @@ from rfseek.world.team import (
     walk_track,
 )
 
-from .batch import default_workers, episode_rng
+from .batch import default_workers, episode_rng, run_chunks_on_processes
 from .kernel import TIME_EPS_S, EpisodeParams, Epoch, closest_sample_d2, reached_source, step
 from .site import build_site
 from .spec import EpisodeSpec
@@ -730,6 +728,13 @@ def _chunk(
     return _stack([run_mission(team, seed, first + i, stream=stream)[0] for i in range(n)], first)
 
 
+def _chunk_at(
+    team: TeamSpec, seed: int, stream: tuple[int, ...], first: int, n: int
+) -> TeamBatchResult:
+    """``_chunk`` with the chunk's bounds last (``batch.run_chunks_on_processes``' form)."""
+    return _chunk(team, n, seed, first, stream)
+
+
 def run_team_batch(
     team: TeamSpec,
     n_missions: int,
@@ -759,18 +764,6 @@ def run_team_batch(
             if progress is not None:
                 progress(1)
         return _stack(outcomes, first_mission)
-    n_chunks = min(n_missions, 4 * n_workers)
-    bounds = first_mission + np.linspace(0, n_missions, n_chunks + 1).round().astype(int)
-    parts = []
-    context = multiprocessing.get_context("spawn")  # never fork a threaded parent
-    with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
-        futures = {
-            pool.submit(_chunk, team, int(hi - lo), seed, int(lo), stream): int(hi - lo)
-            for lo, hi in itertools.pairwise(bounds)
-            if hi > lo
-        }
-        for future in as_completed(futures):
-            parts.append(future.result())
-            if progress is not None:
-                progress(futures[future])
+    chunk = functools.partial(_chunk_at, team, seed, stream)
+    parts = run_chunks_on_processes(chunk, first_mission, n_missions, n_workers, progress)
     return _merge(parts)

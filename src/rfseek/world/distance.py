@@ -13,6 +13,7 @@ import functools
 import math
 from typing import Protocol
 
+import numba
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
@@ -23,9 +24,11 @@ from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment
 __all__ = [
     "MIN_STEP_M",
     "WallsGrid",
+    "feasible_moves",
     "field_at",
     "free_cell_graph",
     "geodesic_field",
+    "heading_flight",
     "heading_moves",
 ]
 
@@ -115,6 +118,51 @@ def field_at(
     return np.asarray((base + gap).min(axis=1))
 
 
+@numba.njit(cache=True, nogil=True)
+def heading_flight(
+    walls: npt.NDArray[np.bool_],
+    cell_m: float,
+    x_m: float,
+    y_m: float,
+    step_m: float,
+    stop_rule: bool,
+    stop_margin_m: float,
+    a: int,
+) -> tuple[bool, float]:
+    """(feasible, metres flown) of heading ``a`` from (x_m, y_m) if flown as chosen: under
+    ``redraw`` feasible iff the whole leg of ``step_m`` is free; under ``stop`` iff the UAV
+    would move at least ``MIN_STEP_M`` before stopping ``stop_margin_m`` short of a wall."""
+    ux, uy = HEADING_UX[a], HEADING_UY[a]
+    if stop_rule:
+        reach = free_distance(walls, cell_m, x_m, y_m, ux, uy, step_m + stop_margin_m)
+        flown = max(0.0, min(step_m, reach - stop_margin_m))
+        return flown >= MIN_STEP_M, flown
+    blocked = segment_blocked(walls, cell_m, x_m, y_m, x_m + step_m * ux, y_m + step_m * uy)
+    return not blocked, step_m
+
+
+@numba.njit(cache=True, nogil=True)
+def feasible_moves(
+    walls: npt.NDArray[np.bool_],
+    cell_m: float,
+    x_m: float,
+    y_m: float,
+    step_m: float,
+    stop_rule: bool,
+    stop_margin_m: float,
+    feasible: npt.NDArray[np.bool_],
+    ex: npt.NDArray[np.float64],
+    ey: npt.NDArray[np.float64],
+) -> None:
+    """``heading_moves`` into (8,) outputs: feasible, end x [m], end y [m] (the compiled
+    navigator loops' form)."""
+    for a in range(N_HEADINGS):
+        ok, flown = heading_flight(walls, cell_m, x_m, y_m, step_m, stop_rule, stop_margin_m, a)
+        feasible[a] = ok
+        ex[a] = x_m + flown * HEADING_UX[a]
+        ey[a] = y_m + flown * HEADING_UY[a]
+
+
 def heading_moves(
     walls: npt.NDArray[np.bool_],
     cell_m: float,
@@ -127,24 +175,16 @@ def heading_moves(
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Where each heading would take the UAV if flown as chosen.
 
-    Returns (feasible (8,), end x (8,) [m], end y (8,) [m]). Under the paper's ``redraw``
-    rule a heading is feasible iff its whole leg of ``step_m`` is free (else the kernel would
-    re-draw it); under ``stop`` iff the UAV would move at least ``MIN_STEP_M`` before the wall.
+    Returns (feasible (8,), end x (8,) [m], end y (8,) [m]), by ``heading_flight``: under
+    the paper's ``redraw`` rule a heading is feasible iff its whole leg of ``step_m`` is free
+    (else the kernel would re-draw it); under ``stop`` iff the UAV would move at least
+    ``MIN_STEP_M`` before the wall.
     """
-    ux, uy = HEADING_UX, HEADING_UY
     feasible = np.zeros(N_HEADINGS, dtype=np.bool_)
     ex = np.empty(N_HEADINGS)
     ey = np.empty(N_HEADINGS)
-    for a in range(N_HEADINGS):
-        if stop_rule:
-            reach = free_distance(walls, cell_m, x_m, y_m, ux[a], uy[a], step_m + stop_margin_m)
-            flown = max(0.0, min(step_m, reach - stop_margin_m))
-            feasible[a] = flown >= MIN_STEP_M
-        else:
-            flown = step_m
-            feasible[a] = not segment_blocked(
-                walls, cell_m, x_m, y_m, x_m + step_m * ux[a], y_m + step_m * uy[a]
-            )
-        ex[a] = x_m + flown * ux[a]
-        ey[a] = y_m + flown * uy[a]
+    feasible_moves(
+        np.asarray(walls, dtype=np.bool_), float(cell_m), float(x_m), float(y_m),
+        float(step_m), bool(stop_rule), float(stop_margin_m), feasible, ex, ey,
+    )  # fmt: skip
     return feasible, ex, ey
