@@ -256,3 +256,47 @@ def test_robust_los_hypotheses_take_the_los_exponent() -> None:
     nav.x_m, nav.y_m = x0, y0  # the same leg again: the same place, weight 1/2
     nav.observe(_result(nav, 2, 2, view.step_m, -80.0), np.random.default_rng(0))
     np.testing.assert_allclose(nav.s2 - s2, 0.5 * s2, rtol=1e-9)
+
+
+def test_robust_searched_hypotheses_are_refuted_under_the_radius_rule_only() -> None:
+    """A leg flown without success refutes every hypothesis whose block lies within r_v of
+    its samples (and no other); the committed goal, once searched, is abandoned. Under the
+    paper's rule (s = 1 ends the episode) passing near a hypothesis refutes nothing."""
+    agent = RobustBayesAgent()
+    spec = EpisodeSpec(plan=TOY, agent=agent, success="radius", success_radius_m=3.0)
+    view = spec.navigator_view
+    assert view.success_radius_m == 3.0
+    nav = agent.navigator(view, np.random.default_rng(0))
+    x0, y0 = nav.x_m, nav.y_m
+    goal = int(np.argmin(np.hypot(nav.grid.xy_m[:, 0] - x0, nav.grid.xy_m[:, 1] - y0)))
+    nav._goal = goal
+    r = _result(nav, 0, 0, view.step_m, -60.0)  # east
+    nav.observe(r, np.random.default_rng(0))
+    # Brute force: a fine lattice of every block's free points against every sample.
+    spacing = view.step_m / view.n_samples
+    samples = np.arange(1, view.n_samples + 1) * spacing
+    sx, sy = x0 + samples, np.full_like(samples, y0)
+    nx = TOY.walls.shape[1]
+    iy, ix = np.nonzero(~TOY.walls)
+    block = nav.grid.block_of_cell[iy * nx + ix]
+    covered = np.ones(nav.grid.xy_m.shape[0], dtype=bool)
+    for fx in (0.0, 0.5, 1.0):
+        for fy in (0.0, 0.5, 1.0):
+            px, py = (ix + fx) * TOY.cell_m, (iy + fy) * TOY.cell_m
+            d2 = ((px[:, None] - sx) ** 2 + (py[:, None] - sy) ** 2).min(axis=1)
+            far = np.bincount(block, weights=d2 > 3.0**2, minlength=covered.shape[0]) > 0
+            covered &= ~far
+    searched = nav._searched
+    assert searched[goal] and not (searched & ~covered).any()  # sound: never too many
+    p = nav.posterior()
+    assert (p[searched] == 0.0).all() and p.sum() == pytest.approx(1.0)
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._goal is not None and not searched[nav._goal]  # the searched goal was left
+    state_view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    assert state_view.success_radius_m is None
+    paper = agent.navigator(state_view, np.random.default_rng(0))
+    paper.observe(_result(paper, 0, 0, state_view.step_m, -60.0), np.random.default_rng(0))
+    assert not paper._searched.any()
+    off = RobustBayesAgent(exclude_searched=False).navigator(view, np.random.default_rng(0))
+    off.observe(_result(off, 0, 0, view.step_m, -60.0), np.random.default_rng(0))
+    assert not off._searched.any()

@@ -28,7 +28,7 @@ the *form* of an indoor model, with its parameters unknown:
   of the window's leg (``rfseek.world.crossings.wall_crossings``, any material: the view has
   no materials, and one unknown loss per wall absorbs them).
 - s: the shadowing, correlated along the flown path with the Gudmundson kernel
-  σ_s²·exp(−Δ/d_corr) (σ_s, d_corr *assumed*: ``shadowing_db`` = 6 dB, ``shadowing_corr_m``
+  σ_s²·exp(−Δ/d_corr) (σ_s, d_corr *assumed*: ``shadowing_db`` = 8 dB, ``shadowing_corr_m``
   = 6 m). Taken as an AR(1) process in epoch order — exact along a straight path, where the
   exponential kernel is Markov —, with ρ_t = exp(−Δ_t/d_corr) and Δ_t the distance between
   consecutive legs' middles; the residuals are pre-whitened: u_t = r_t − ρ_t·r_{t−1}, whose
@@ -99,7 +99,7 @@ SHARED_CROSSING_CACHE_SIZE = 3_000  # cells whose wall counts (map known) a proc
 # Wall counts from a leg-middle cell to every hypothesis, per (plan digest, cell): the same
 # for every episode on a plan, so a process's navigators share them (uint16, read-only use).
 SHARED_CROSSINGS: dict[tuple[bytes, int], npt.NDArray[np.uint16]] = {}
-GOAL_CACHE_SIZE = 256  # goals whose distance fields a navigator remembers
+GOAL_CACHE_SIZE = 256  # cells (goals, the UAV's) whose distance fields a navigator keeps
 PLANNERS = ("commit", "expected", "map")
 
 
@@ -128,6 +128,23 @@ def walls_to_points(
     return out
 
 
+def searched_radius_m(params: RobustBayesAgent, view: NavigatorView) -> float | None:
+    """Distance [m] from a leg's segment within which a hypothesis is searched, or None.
+
+    A source anywhere in the hypothesis's block (side b = the grid's block, diagonal b·√2
+    from any of its points) within r_v of a sample ends the episode; the samples lie
+    ``step_m / n_samples`` apart on the segment, so a hypothesis at distance d from it has
+    every point of its block within d + b·√2 + spacing / 2 of a sample: searched when that
+    is ≤ r_v. None without the radius rule, with ``exclude_searched`` off, or when the
+    margin leaves nothing.
+    """
+    if view.success_radius_m is None or not params.exclude_searched:
+        return None
+    block_m = max(1, round(params.grid_m / view.cell_m)) * view.cell_m
+    radius = view.success_radius_m - block_m * math.sqrt(2.0) - 0.5 * view.step_m / view.n_samples
+    return radius if radius > 0.0 else None
+
+
 def _check_range(name: str, values: tuple[float, ...], unit: str) -> tuple[float, ...]:
     vals = tuple(float(v) for v in values)
     if not vals or not all(math.isfinite(v) for v in vals):
@@ -146,7 +163,8 @@ class RobustBayesAgent:
         los_exponents: the exponents n_LOS where no wall is crossed, uniform prior [-]
             (*assumed*); empty: LOS takes n.
         wall_losses_db: the losses per wall crossed considered, uniform prior [dB] (*assumed*).
-        shadowing_db: σ_s of the correlated shadowing [dB] (*assumed*).
+        shadowing_db: σ_s of the correlated shadowing [dB] (*assumed*: 3GPP InH NLOS
+            8.03 dB; tuned on seeds 1000, 1001, 6 dB before).
         shadowing_corr_m: its decorrelation distance d_corr [m] (*assumed*).
         reference_m: the reference distance d_ref of the intercept, PL(d_ref) on
             ``intercept_range_db`` [m] (*assumed*).
@@ -165,6 +183,9 @@ class RobustBayesAgent:
             pin the posterior) [-] (*assumed*); 0: Gaussian.
         censored: with a receiver sensitivity on the channel, read lost samples as "below
             the sensitivity" (a censored likelihood); False: an empty epoch is skipped.
+        exclude_searched: under the radius rule (``view.success_radius_m`` set), refute the
+            hypotheses whose whole block lies within r_v of a sample flown (the flight
+            going on says the source is not there); False: the readings only.
 
     ``grid_m``, ``decorrelation_wavelengths``, ``model_sigma_db``, ``path_points``,
     ``revisit_penalty``, ``map_known`` and ``learn_walls`` are as in ``BayesAgent``.
@@ -175,7 +196,7 @@ class RobustBayesAgent:
     exponents: tuple[float, ...] = (1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0)
     los_exponents: tuple[float, ...] = (1.6, 2.0, 2.4)
     wall_losses_db: tuple[float, ...] = (0.0, 2.0, 4.0, 6.0)
-    shadowing_db: float = 6.0
+    shadowing_db: float = 8.0
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     revisit_block_m: float = 2.0
@@ -185,6 +206,7 @@ class RobustBayesAgent:
     switch_ratio: float = 1.5
     residual_dof: float = 0.0
     censored: bool = True
+    exclude_searched: bool = True
     plan_samples: int = 32
     resample_epochs: int = 2
     grid_m: float = 1.0
@@ -308,6 +330,31 @@ class RobustBayesNavigator(BayesNavigator):
         self._goal_plan = self.plan
         xy = np.ascontiguousarray(self.grid.xy_m, dtype=np.float64)
         self._disc = disc_neighbours(xy.tobytes(), xy.shape[0], params.goal_radius_m)
+        # Searched: hypotheses whose block lies wholly within r_v of a sample flown.
+        self._searched = np.zeros(k, dtype=np.bool_)
+        self._search_radius_m = searched_radius_m(params, view)
+
+    def observe(self, result: EpochResult, rng: np.random.Generator) -> None:
+        """Fold the window in (``bayes``'s observe), then mark the hypotheses it searched."""
+        x0, y0 = self.x_m, self.y_m
+        super().observe(result, rng)
+        if self._search_radius_m is not None:
+            self._mark_searched(x0, y0, result)
+
+    def _mark_searched(self, x0: float, y0: float, r: EpochResult) -> None:
+        """Mark the hypotheses within ``_search_radius_m`` of the leg's samples [m] (the
+        segment from its first sample to where it ended: every sample lies on it)."""
+        spacing = self.view.step_m / self.view.n_samples
+        ux, uy = HEADING_UX[r.heading_flown], HEADING_UY[r.heading_flown]
+        first = min(spacing, r.flown_m)
+        ax, ay = x0 + first * ux, y0 + first * uy
+        length = r.flown_m - first
+        hx, hy = self.grid.xy_m[:, 0], self.grid.xy_m[:, 1]
+        along = np.clip((hx - ax) * ux + (hy - ay) * uy, 0.0, length)
+        d2 = (hx - ax - along * ux) ** 2 + (hy - ay - along * uy) ** 2
+        radius = self._search_radius_m
+        assert radius is not None
+        self._searched |= d2 <= radius * radius
 
     def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """(ny·nx,) the field the planner descends [m].
@@ -358,16 +405,20 @@ class RobustBayesNavigator(BayesNavigator):
             p = np.where(self.walls.reshape(-1)[self.grid.cell_index], 0.0, p)
         found = self._disc @ p  # (K,) mass within the goal radius
         graph = free_cell_graph(self.plan)
-        here = np.asarray(
-            csgraph.dijkstra(graph, directed=False, indices=self._cell_at(self.x_m, self.y_m))
-        )
+        here = self._distance_from(self._cell_at(self.x_m, self.y_m), graph)
         score = found / (here[self.grid.cell_index] + params.travel_offset_m)
         best = int(np.argmax(score))
         goal = self._goal
+        if goal is not None and self._searched[goal]:
+            goal = None  # visited within r_v and not found: abandoned
         if goal is None or not score[best] <= params.switch_ratio * score[goal]:
             goal = best
         self._goal = goal
-        cell = int(self.grid.cell_index[goal])
+        return self._distance_from(int(self.grid.cell_index[goal]), graph)
+
+    def _distance_from(self, cell: int, graph: sparse.csr_array) -> npt.NDArray[np.float64]:
+        """(ny·nx,) geodesic distance from ``cell`` [m] (one Dijkstra, remembered per cell
+        until a wall is learned: goals and the UAV's own cells, which it comes back to)."""
         field = self._goal_fields.get(cell)
         if field is None:
             field = np.asarray(csgraph.dijkstra(graph, directed=False, indices=cell))
@@ -396,6 +447,8 @@ class RobustBayesNavigator(BayesNavigator):
             self._loglik,
         )
         log_p = self._loglik + self.grid.log_prior
+        if self._searched.any() and not self._searched.all():
+            log_p = np.where(self._searched, -np.inf, log_p)
         top = float(log_p.max())
         return np.asarray(log_p - (top + math.log(float(np.exp(log_p - top).sum()))))
 

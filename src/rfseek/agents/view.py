@@ -88,6 +88,10 @@ class NavigatorView:
         obstacle_rule: ``redraw`` or ``stop`` (see ``EpisodeSpec``).
         stop_margin_m: how far short of a wall the UAV stops [m].
         t_max_s: flight-time limit T_max [s].
+        success_radius_m: r_v [m] where the episode ends on a sample within r_v of the
+            source (the radius rule): a flight that goes on has found nothing within r_v of
+            its samples, as a searcher knows where it has looked; None under the paper's
+            rule (s = 1 ends it), where passing near the source tells nothing.
     """
 
     grid: WallGrid
@@ -99,11 +103,14 @@ class NavigatorView:
     obstacle_rule: str
     stop_margin_m: float
     t_max_s: float
+    success_radius_m: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps, "m/s")
         check_positive("window_s", self.window_s, "s")
         check_positive("t_max_s", self.t_max_s, "s")
+        if self.success_radius_m is not None:
+            check_positive("success_radius_m", self.success_radius_m, "m")
         check_choice("obstacle_rule", self.obstacle_rule, OBSTACLE_RULES)
         if isinstance(self.n_samples, bool) or int(self.n_samples) != self.n_samples:
             raise ConfigError(f"n_samples must be an integer >= 1, got {self.n_samples!r}")

@@ -131,6 +131,7 @@ class EpisodeSpec:
             obstacle_rule=self.obstacle_rule,
             stop_margin_m=self.stop_margin_m,
             t_max_s=self.t_max_s,
+            success_radius_m=self.success_radius_m if self.success == "radius" else None,
         )
 
     @property
