@@ -351,9 +351,10 @@ WALK_SPEED_MPS = (0.5, 1.4)  # a walking source's speed range [m/s]: slow to bri
 class TeamConfig(Record):
     """The team of a mission (docs/model.md §10): UAVs, sources, their motion, the readings.
 
-    The one declaration of ``--uavs``, ``--sources``, ``--source-motion``, ``--source-path``
-    and ``--readings`` (``rfseek run``, ``compare``, ``fly``); the defaults are the
-    single-UAV world (K = M = 1, still), which takes the single-UAV code path unchanged.
+    The one declaration of ``--uavs``, ``--sources``, ``--source-motion``, ``--source-path``,
+    ``--readings`` and ``--starts`` (``rfseek run``, ``compare``, ``fly``, the PettingZoo
+    environment, ``TeamSpec.from_config``); the defaults are the single-UAV world (K = M = 1,
+    still), which takes the single-UAV code path unchanged.
     """
 
     uavs: int = bounded("UAVs K", "", 1, MAX_UAVS, lo_open=False, default=1)
@@ -370,6 +371,13 @@ class TeamConfig(Record):
         "per-source",
         description="readings: per-source (packets carry an ID, the default) or sum (of the "
         "powers received)",
+    )
+    starts: str = Field(
+        "entry",
+        description="UAV starts: entry (the free cells nearest the plan's start, the "
+        "default), spread (over the floor's free space) or a CSV file x_m,y_m (one row per "
+        "UAV)",
+        min_length=1,
     )
 
     @property

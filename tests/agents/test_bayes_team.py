@@ -496,3 +496,19 @@ def test_bayes_team_finds_every_source_and_repeats_on_any_worker_count(motion: s
     assert one.success.all()
     for name in ("time_s", "found_time_s", "found_by", "metres_flown"):
         np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+
+
+def test_bayes_team_filters_take_each_sources_own_power() -> None:
+    spec = EpisodeSpec(plan=TOY, agent=BayesTeamAgent(), t_max_s=60.0)
+    team = TeamSpec(episode=spec, n_uavs=2, n_sources=3, p_tx_dbm=(-10.0, 20.0))
+    assert team.view.p_tx_dbm == (-10.0, 20.0, float(spec.channel.p_tx_dbm))
+    nav = BayesTeamAgent().team_navigator(team.view, np.random.default_rng(0))
+    assert isinstance(nav, BayesTeamNavigator)
+    assert [f.p_tx_dbm for f in nav.filters] == [-10.0, 20.0, float(spec.channel.p_tx_dbm)]
+    default = TeamSpec(episode=spec, n_uavs=2, n_sources=2).view
+    assert default.p_tx_dbm == (float(spec.channel.p_tx_dbm),) * 2
+    with pytest.raises(ValueError, match="one power per source"):
+        TeamView(
+            uavs=default.uavs, n_sources=2, per_source=True, source_motion="still",
+            walk_speed_mps=None, p_tx_dbm=(0.0,),
+        )  # fmt: skip

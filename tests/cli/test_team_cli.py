@@ -50,6 +50,7 @@ def test_team_run_is_the_single_run_for_one_uav_and_one_source(tmp_path: Path) -
         (["--sources", "2", "--source-motion", "walk", "--source-path", "x.csv"], "x.csv"),
         (["--source-motion", "run"], "--source-motion"),
         (["--readings", "max"], "--readings"),
+        (["--uavs", "2", "--starts", "nowhere.csv"], "--starts nowhere.csv: cannot read it"),
     ],
 )
 def test_team_run_refuses_bad_input_in_one_line(
@@ -146,3 +147,90 @@ def test_median_ci_text_says_when_there_is_no_interval() -> None:
     assert median_ci_text(-float("inf"), float("inf")) == "95 % CI needs ≥ 6 episodes"
     assert median_ci_text(10.0, float("inf")) == "95 % CI 10.0 s–> T_max"
     assert median_ci_text(10.0, 12.5) == "95 % CI 10.0 s–12.5 s"
+
+
+@pytest.mark.parametrize(
+    ("rows", "match"),
+    [
+        ("1.75,1.75\n5.0,6.0\n", "line 3: the start (5, 6) m is in or touching a wall"),
+        ("1.75,1.75\n30,2\n", "line 3: the start (30, 2) m is not strictly inside"),
+        ("1.75,1.75\n", "1 starts for --uavs 2"),
+        ("1.75,1.75\n2.25,2.25\n3.25,1.75\n", "3 starts for --uavs 2"),
+    ],
+)
+def test_team_run_refuses_bad_starts_files_before_writing(
+    tmp_path: Path, rows: str, match: str
+) -> None:
+    starts = tmp_path / "starts.csv"
+    starts.write_text("x_m,y_m\n" + rows)
+    out = tmp_path / "x.csv"
+    outcome = run_main(["run", *BASE, "--uavs", "2", "--starts", str(starts), "--out", str(out)])
+    assert match in assert_one_line_error(outcome)
+    assert not out.exists()
+
+
+def test_team_run_flies_from_the_given_or_spread_starts(tmp_path: Path) -> None:
+    starts = tmp_path / "starts.csv"
+    starts.write_text("x_m,y_m\n1.75,1.75\n10.25,6.25\n")
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    for path, rule in ((a, str(starts)), (b, "spread")):
+        outcome = run_main(["run", *BASE, "--episodes", "2", "--uavs", "2", "--starts", rule,
+                            "--out", str(path)])  # fmt: skip
+        assert outcome.code == 0, outcome.text
+    entry = tmp_path / "c.csv"
+    assert run_main(["run", *BASE, "--episodes", "2", "--uavs", "2", "--out", str(entry)]).code == 0
+    oracle = {p: {r["oracle_time_s"] for r in _rows(p)} for p in (a, b, entry)}
+    assert oracle[a] != oracle[entry] and oracle[b] != oracle[entry]  # the oracle's starts
+    assert __import__("json").loads((tmp_path / "b.csv.json").read_text())["team"]["starts"] == (
+        "spread"
+    )
+
+
+def test_study_team_stores_missions_and_resumes_without_rerunning(tmp_path: Path) -> None:
+    out = tmp_path / "study"
+    args = ["study", "team", "--out", str(out), "--agents", "bayes-team", "--uavs", "1,2",
+            "--sources", "1", "--motions", "still", "--starts", "spread,entry", "--missions",
+            "2", "--realistic-missions", "0", "--t-max-s", "200"]  # fmt: skip
+    first = run_main(args)
+    assert first.code == 0, first.text
+    cells = sorted(p.name for p in (out / "cells" / "office").glob("*.csv"))
+    assert cells == [
+        "bayes-team-k1-m1-still-entry.csv", "bayes-team-k2-m1-still-entry.csv",
+        "bayes-team-k2-m1-still-spread.csv",
+    ]  # fmt: skip
+    stored = {p: p.read_bytes() for p in (out / "cells" / "office").glob("*.csv")}
+    assert all(len(_rows(p)) == 2 for p in stored)
+    assert (out / "team-study.png").stat().st_size > 10_000
+    table = _rows(out / "team-study.csv")
+    assert {(r["uavs"], r["starts"]) for r in table} == {("1", "entry"), ("2", "entry"),
+                                                          ("2", "spread")}  # fmt: skip
+    again = run_main([*args[:-4], "--missions", "3", "--realistic-missions", "0", "--t-max-s",
+                      "200", "--resume"])  # fmt: skip
+    assert again.code == 0, again.text
+    for p, text in stored.items():  # the stored missions kept, one more flown
+        rows = _rows(p)
+        assert len(rows) == 3 and p.read_bytes().startswith(text)
+    refused = run_main([*args[:-1], "300", "--resume"])
+    assert "t_max_s 200.0 → 300.0" in assert_one_line_error(refused)
+    assert run_main(args).code != 0  # not an empty folder without --resume
+
+
+def test_team_results_load_as_one_row_per_mission(tmp_path: Path) -> None:
+    pytest.importorskip("pandas")
+    import rfseek
+    from rfseek.errors import ConfigError
+
+    out = tmp_path / "team.csv"
+    outcome = run_main(["run", *BASE, "--episodes", "3", "--uavs", "2", "--sources", "2",
+                        "--out", str(out)])  # fmt: skip
+    assert outcome.code == 0, outcome.text
+    frame = rfseek.load(out)
+    assert list(frame["mission"]) == [0, 1, 2]
+    assert frame["uavs"].tolist() == [2, 2, 2] and set(frame["navigator"]) == {"gradient"}
+    assert str(frame["success"].dtype) == "bool" and str(frame["source2_found_by"].dtype) == "int64"
+    assert (frame["censored"] == ~frame["success"]).all()
+    rows = _rows(out)
+    assert frame["time_s"].tolist() == [float(r["time_s"]) for r in rows]
+    with pytest.raises(ConfigError, match="a team result") as info:
+        rfseek.load_summary(out)
+    assert "\n" not in str(info.value)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,11 +21,21 @@ from rfseek.engine.team import (
     sum_readings,
 )
 from rfseek.errors import ConfigError, MapError, RfseekError
+from rfseek.params import check_team
 from rfseek.radio import Channel, Fading, PathLoss
 from rfseek.radio.building import Building
-from rfseek.world import builtin_map, shortest_flight
+from rfseek.world import FloorPlan, builtin_map, shortest_flight
+from rfseek.world.distance import geodesic_field
 from rfseek.world.geometry import point_free, segment_blocked
-from rfseek.world.team import SourceTrack, load_source_path, spread_starts, walk_track
+from rfseek.world.team import (
+    SourceTrack,
+    floor_starts,
+    free_region_cells,
+    load_source_path,
+    load_starts,
+    spread_starts,
+    walk_track,
+)
 
 from .conftest import box_plan
 
@@ -214,6 +225,80 @@ def test_team_spread_starts_are_distinct_cells_nearest_the_entry() -> None:
     assert spread_starts(TOY, 4) == starts
 
 
+def _mean_nearest_start_m(plan: FloorPlan, starts: tuple[tuple[float, float], ...]) -> float:
+    """Mean over the start region's free cells of the geodesic distance to the nearest start."""
+    cells = free_region_cells(plan)
+    nx, cell_m = plan.walls.shape[1], plan.cell_m
+    flat = cells[:, 0] * nx + cells[:, 1]
+    fields = [
+        geodesic_field(plan, math.floor(y / cell_m) * nx + math.floor(x / cell_m))[flat]
+        for x, y in starts
+    ]
+    return float(np.min(fields, axis=0).mean())
+
+
+@pytest.mark.parametrize("plan_name", ["toy", "office-120x75"])
+def test_team_floor_starts_cover_the_floor_better_than_the_entry_starts(plan_name: str) -> None:
+    plan = builtin_map(plan_name)
+    starts = floor_starts(plan, 4)
+    assert starts[0] == plan.start_m  # the entry point stays
+    assert floor_starts(plan, 4) == starts  # deterministic
+    assert floor_starts(plan, 1) == spread_starts(plan, 1) == (plan.start_m,)
+    cells = {(math.floor(y / plan.cell_m), math.floor(x / plan.cell_m)) for x, y in starts}
+    assert len(cells) == 4
+    region = {(int(a), int(b)) for a, b in free_region_cells(plan)}
+    assert cells <= region
+    for p in starts:
+        assert point_free(plan.walls, plan.cell_m, *p)
+    spread = _mean_nearest_start_m(plan, starts)
+    entry = _mean_nearest_start_m(plan, spread_starts(plan, 4))
+    assert spread < 0.6 * entry
+
+
+def test_team_floor_starts_keep_the_given_starts() -> None:
+    given = ((10.25, 6.25),)
+    starts = floor_starts(TOY, 3, given)
+    assert starts[0] == given[0] and len(set(starts)) == 3
+
+
+def test_team_starts_from_a_file_and_the_oracle_uses_them(tmp_path: Path) -> None:
+    f = tmp_path / "starts.csv"
+    f.write_text("x_m,y_m\n1.75,1.75\n16.25,10.25\n", encoding="utf-8")
+    spec = _spec(success="radius")
+    team = TeamSpec.from_config(spec, check_team(uavs=2, starts=str(f)))
+    assert team.starts == ((1.75, 1.75), (16.25, 10.25))
+    world = team.draw_world(np.random.default_rng(0))
+    near = replace(TOY, start_m=(16.25, 10.25))
+    want = shortest_flight(near, goal_radius_m=spec.success_radius_m).length_m / spec.speed_mps
+    assert team.oracle_time_s(world) == pytest.approx(want)
+    spread = TeamSpec.from_config(spec, check_team(uavs=4, starts="spread"))
+    assert spread.starts == floor_starts(TOY, 4)
+    assert TeamSpec.from_config(spec, check_team(uavs=4)).starts == spread_starts(TOY, 4)
+
+
+@pytest.mark.parametrize(
+    ("text", "uavs", "error", "match"),
+    [
+        ("x_m,y_m\n1.75,1.75\n", 2, ConfigError, "1 starts for --uavs 2: give exactly one"),
+        ("x_m,y_m\n1.75,1.75\n2.25,2.25\n3.25,1.75\n", 2, ConfigError, "3 starts for"),
+        ("x_m,y_m\n5.0,6.0\n", 1, MapError, "line 2: the start .* wall"),
+        ("x_m,y_m\n-1,2\n", 1, MapError, "line 2: the start .* not strictly inside"),
+        ("x,y\n1,1\n", 1, ConfigError, "header 'x_m,y_m'"),
+        ("x_m,y_m\n1,a\n", 1, ConfigError, "line 2: expected two finite numbers"),
+    ],
+)
+def test_team_starts_file_refuses_bad_input_in_one_line(
+    tmp_path: Path, text: str, uavs: int, error: type[RfseekError], match: str
+) -> None:
+    f = tmp_path / "starts.csv"
+    f.write_text(text, encoding="utf-8")
+    with pytest.raises(error, match=match) as info:
+        load_starts(f, TOY, uavs)
+    assert "\n" not in str(info.value)
+    with pytest.raises(ConfigError, match="cannot read it"):
+        load_starts(tmp_path / "missing.csv", TOY, 1)
+
+
 def test_team_drawn_sources_lie_in_free_space_away_from_the_starts() -> None:
     team = TeamSpec(episode=_spec(success="radius"), n_uavs=2, n_sources=4)
     for seed in range(4):
@@ -234,6 +319,7 @@ def test_team_drawn_sources_lie_in_free_space_away_from_the_starts() -> None:
         ({"motion": "walk", "walk_speed_mps": (0.0, 1.0)}, ConfigError, "positive walking"),
         ({"motion": "run"}, ConfigError, "--source-motion must be one of"),
         ({"readings": "max"}, ConfigError, "--readings must be one of"),
+        ({"start_rule": "door"}, ConfigError, "--starts must be entry, spread or a CSV"),
         ({"motion": "path"}, ConfigError, "needs --source-path"),
         ({"n_sources": 1, "sources_m": ((1.0, 1.0), (2.0, 2.0))}, ConfigError, "2 sources"),
     ],

@@ -56,3 +56,16 @@ def test_team_env_refuses_bad_arguments_in_one_line() -> None:
     env.reset(seed=0)
     with pytest.raises(ConfigError, match="missing uav_2"):
         env.step({"uav_0": 1, "uav_1": 2})
+
+
+def test_team_env_takes_the_start_rule_of_the_command_line() -> None:
+    from rfseek.world.team import floor_starts
+
+    env = parallel_env(plan="toy", t_max_s=60.0, uavs=3, starts="spread")
+    env.reset(seed=0)
+    assert env._mission is not None and env._mission.world.starts_m == env.team.starts
+    assert env.team.starts == floor_starts(builtin_map("toy"), 3)
+    assert env.team.start_rule == "spread"
+    with pytest.raises(ConfigError, match=r"--starts nope\.csv: cannot read it") as info:
+        parallel_env(plan="toy", uavs=2, starts="nope.csv")
+    assert "\n" not in str(info.value)

@@ -392,10 +392,8 @@ class BayesTeamNavigator(TeamNavigator):
         self.walls = np.asarray(self.plan.walls)
         self.grid: HypothesisGrid = hypothesis_grid(self.plan, params.grid_m)
         moving = view.source_motion != "still"
-        self.filters = [
-            SourceFilter(self.grid.log_prior, float(self.channel.p_tx_dbm), moving)
-            for _ in range(view.n_sources)
-        ]
+        p_tx = view.p_tx_dbm or (float(self.channel.p_tx_dbm),) * view.n_sources
+        self.filters = [SourceFilter(self.grid.log_prior, float(p), moving) for p in p_tx]
         self.found = np.zeros(view.n_sources, dtype=np.bool_)
         self.adjacency = block_adjacency(self.plan, params.grid_m)
         self.spacing_m = block_spacing_m(self.plan, params.grid_m)

@@ -49,6 +49,9 @@ class TeamView:
             ID: the default), False when it reads the sum of the powers it receives.
         source_motion: one of ``SOURCE_MOTIONS``.
         walk_speed_mps: (low, high) walking speed of a ``walk`` source [m/s], else None.
+        p_tx_dbm: (M,) each source's transmit power [dBm] as the team's channel model knows
+            it (a source's own power when it has one: packets carry its ID), or None: the
+            channel model's P_tx for every source.
     """
 
     uavs: tuple[NavigatorView, ...]
@@ -56,6 +59,7 @@ class TeamView:
     per_source: bool
     source_motion: str
     walk_speed_mps: tuple[float, float] | None
+    p_tx_dbm: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not self.uavs:
@@ -64,6 +68,8 @@ class TeamView:
             raise ValueError(f"n_sources must be >= 1, got {self.n_sources}")
         if self.source_motion not in SOURCE_MOTIONS:
             raise ValueError(f"source_motion must be one of {SOURCE_MOTIONS}")
+        if self.p_tx_dbm is not None and len(self.p_tx_dbm) != self.n_sources:
+            raise ValueError(f"p_tx_dbm needs one power per source ({self.n_sources})")
 
     @property
     def n_uavs(self) -> int:

@@ -296,7 +296,9 @@ def _team_choices(name: str) -> tuple[str, ...]:
     return tuple(_plain(TeamConfig.model_fields[name].annotation)[2])
 
 
-TEAM_FLAGS = ("--uavs", "--sources", "--source-motion", "--source-path", "--readings")
+TEAM_FLAGS = (
+    "--uavs", "--sources", "--source-motion", "--source-path", "--readings", "--starts",
+)  # fmt: skip
 if TYPE_CHECKING:
     SourceMotionOpt = Annotated[str, typer.Option("--source-motion")]
     ReadingsOpt = Annotated[str, typer.Option("--readings")]
@@ -314,6 +316,9 @@ else:
     ]
 UavsOpt = Annotated[int, typer.Option("--uavs", help=_team_help("uavs", "--uavs 4"))]
 SourcesOpt = Annotated[int, typer.Option("--sources", help=_team_help("sources", "--sources 3"))]
+StartsOpt = Annotated[
+    str, typer.Option("--starts", help=_team_help("starts", "--uavs 4 --starts spread"))
+]
 SourcePathOpt = Annotated[
     Path | None,
     typer.Option(

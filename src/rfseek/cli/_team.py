@@ -11,15 +11,13 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from rich.table import Table
 
 from rfseek.engine import EpisodeSpec
-from rfseek.engine.summary import censored_median, wilson_interval
+from rfseek.engine.summary import TeamSummary, team_summary
 from rfseek.engine.team import TeamBatchResult, TeamSpec
 from rfseek.experiments.store import _csv_text as csv_text
 from rfseek.outputs import atomic_write_text
@@ -27,79 +25,35 @@ from rfseek.params import TeamConfig, check_team
 
 if TYPE_CHECKING:
     from rfseek.experiments.compare import CompareConfig
-from rfseek.world.team import load_source_path
 
 TEAM_SIDECAR_KIND = "rfseek run team"
 
 
 def team_config(
-    uavs: int, sources: int, source_motion: str, source_path: Path | None, readings: str
-) -> TeamConfig:
+    uavs: int, sources: int, source_motion: str, source_path: Path | None, readings: str,
+    starts: str = "entry",
+) -> TeamConfig:  # fmt: skip
     """The team options as given, validated (one line per problem, naming the flag)."""
     return check_team(
         uavs=uavs, sources=sources, source_motion=source_motion,
         source_path=None if source_path is None else str(source_path), readings=readings,
+        starts=starts,
     )  # fmt: skip
 
 
 def is_team(team: TeamConfig) -> bool:
     """True if the options ask for more than the single-UAV world (its code path otherwise)."""
-    return not team.single or team.source_path is not None or team.readings != "per-source"
+    return (
+        not team.single
+        or team.source_path is not None
+        or team.readings != "per-source"
+        or team.starts != "entry"
+    )
 
 
 def team_spec(spec: EpisodeSpec, team: TeamConfig) -> TeamSpec:
     """The cell of missions of ``spec``'s world with the team ``team``."""
-    path = None
-    if team.source_path is not None:
-        path = load_source_path(Path(team.source_path), spec.plan)
-    return TeamSpec(
-        episode=spec, n_uavs=team.uavs, n_sources=team.sources, motion=team.source_motion,
-        path=path, readings=team.readings,
-    )  # fmt: skip
-
-
-@dataclass(frozen=True)
-class TeamSummary:
-    """A batch of missions in numbers (times [s]; inf: beyond T_max)."""
-
-    n: int
-    successes: int
-    success_rate: float
-    success_ci_low: float
-    success_ci_high: float
-    median_time_s: float  # censored: truncated missions ranked last
-    median_time_ci_low_s: float
-    median_time_ci_high_s: float
-    median_oracle_time_s: float
-    median_ratio: float  # censored median of time / oracle
-    mean_metres_per_uav: float
-    found_rate: tuple[float, ...]  # per source
-
-    def as_row(self) -> dict[str, float | int]:
-        """One flat row (the per-source rates as ``source<j>_found_rate``)."""
-        row: dict[str, float | int] = {k: v for k, v in self.__dict__.items() if k != "found_rate"}
-        for j, r in enumerate(self.found_rate):
-            row[f"source{j + 1}_found_rate"] = r
-        return row
-
-
-def team_summary(result: TeamBatchResult) -> TeamSummary:
-    """The summary of a batch of missions (``engine/summary.py``'s statistics)."""
-    ok = result.success
-    k = int(ok.sum())
-    lo, hi = wilson_interval(k, result.n)
-    med, medlo, medhi = censored_median(np.where(ok, result.time_s, math.inf))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(ok, result.time_s / result.oracle_time_s, math.inf)
-    return TeamSummary(
-        n=result.n, successes=k, success_rate=k / result.n, success_ci_low=lo,
-        success_ci_high=hi, median_time_s=med, median_time_ci_low_s=medlo,
-        median_time_ci_high_s=medhi,
-        median_oracle_time_s=float(np.median(result.oracle_time_s)),
-        median_ratio=censored_median(ratio)[0],
-        mean_metres_per_uav=float(result.metres_flown.mean()),
-        found_rate=tuple(float(v) for v in (result.found_by >= 0).mean(axis=0)),
-    )  # fmt: skip
+    return TeamSpec.from_config(spec, team)
 
 
 def median_ci_text(low_s: float, high_s: float) -> str:
@@ -212,7 +166,7 @@ def run_team_compare(
         rows.append({
             "map": map_name, "navigator": nav, "speed_mps": v, "window_s": w,
             "uavs": team.uavs, "sources": team.sources, "source_motion": team.source_motion,
-            "readings": team.readings, **team_summary(result).as_row(),
+            "readings": team.readings, "starts": team.starts, **team_summary(result).as_row(),
         })  # fmt: skip
     atomic_write_text(out / "team-compare.csv", csv_text(list(rows[0]), rows))
     md = team_markdown(rows)
@@ -232,7 +186,7 @@ def team_markdown(rows: list[dict[str, Any]]) -> str:
     head = rows[0]
     lines = [
         f"# Team comparison: {head['uavs']} UAVs, {head['sources']} sources "
-        f"({head['source_motion']}, {head['readings']} readings)",
+        f"({head['source_motion']}, {head['readings']} readings, starts {head['starts']})",
         "",
         "Censored medians over missions (truncated ranked last); ratio = mission time over "
         "the team oracle (docs/model.md §10.6).",

@@ -136,6 +136,7 @@ def compare_command(
     source_motion: o.SourceMotionOpt = "still",
     source_path: o.SourcePathOpt = None,
     readings: o.ReadingsOpt = "per-source",
+    starts: o.StartsOpt = "entry",
 ) -> None:
     """Compare navigators: time over the oracle's, success and metres flown; table and figure.
 
@@ -175,7 +176,7 @@ def compare_command(
         t_max_s=t_max_s, channel=channel,
         source_m=None if cfg.map.source_m is None else (cfg.map.source_m[0], cfg.map.source_m[1]),
     )  # fmt: skip
-    team = team_config(uavs, sources, source_motion, source_path, readings)
+    team = team_config(uavs, sources, source_motion, source_path, readings, starts)
     if is_team(team):
         run_team_compare(config, team, out, resume=resume, workers=workers)
         return

@@ -76,6 +76,7 @@ def fly_command(
     source_motion: o.SourceMotionOpt = "still",
     source_path: o.SourcePathOpt = None,
     readings: o.ReadingsOpt = "per-source",
+    starts: o.StartsOpt = "entry",
 ) -> None:
     """Fly one episode and draw it: path on the map, RSS trace, final Q-table.
 
@@ -91,7 +92,7 @@ def fly_command(
         raise ConfigError(f"--animate must end in .gif or .mp4, got {animate.name!r}")
     spec: EpisodeSpec = cfg.build_spec()
     check_trace_memory(spec)
-    team = team_config(uavs, sources, source_motion, source_path, readings)
+    team = team_config(uavs, sources, source_motion, source_path, readings, starts)
     if is_team(team):
         _fly_team(spec, team, cfg.seed, out, animate, log, pdf, force)
         return

@@ -97,6 +97,7 @@ def run_command(
     source_motion: o.SourceMotionOpt = "still",
     source_path: o.SourcePathOpt = None,
     readings: o.ReadingsOpt = "per-source",
+    starts: o.StartsOpt = "entry",
 ) -> None:
     """Run a batch of episodes and write one CSV row per episode.
 
@@ -110,7 +111,7 @@ def run_command(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}; or leave it out (all cores)")
     spec = cfg.build_spec()
-    team = team_config(uavs, sources, source_motion, source_path, readings)
+    team = team_config(uavs, sources, source_motion, source_path, readings, starts)
     if is_team(team):
         _run_team(cfg, spec, team, out, workers, force)
         return

@@ -16,12 +16,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 from scipy import stats
 
 from .batch import BatchResult
+
+if TYPE_CHECKING:
+    from .team import TeamBatchResult
 
 
 @dataclass(frozen=True)
@@ -130,3 +134,47 @@ def summarize(result: BatchResult) -> Summary:
         state1_rate=state1_rate,
         median_state1_time_s=median_state1,
     )
+
+
+@dataclass(frozen=True)
+class TeamSummary:
+    """A batch of missions in numbers (times [s]; inf: beyond T_max)."""
+
+    n: int
+    successes: int
+    success_rate: float
+    success_ci_low: float
+    success_ci_high: float
+    median_time_s: float  # censored: truncated missions ranked last
+    median_time_ci_low_s: float
+    median_time_ci_high_s: float
+    median_oracle_time_s: float
+    median_ratio: float  # censored median of time / oracle
+    mean_metres_per_uav: float
+    found_rate: tuple[float, ...]  # per source
+
+    def as_row(self) -> dict[str, float | int]:
+        """One flat row (the per-source rates as ``source<j>_found_rate``)."""
+        row: dict[str, float | int] = {k: v for k, v in self.__dict__.items() if k != "found_rate"}
+        for j, r in enumerate(self.found_rate):
+            row[f"source{j + 1}_found_rate"] = r
+        return row
+
+
+def team_summary(result: TeamBatchResult) -> TeamSummary:
+    """The summary of a batch of missions (``engine/summary.py``'s statistics)."""
+    ok = result.success
+    k = int(ok.sum())
+    lo, hi = wilson_interval(k, result.n)
+    med, medlo, medhi = censored_median(np.where(ok, result.time_s, math.inf))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(ok, result.time_s / result.oracle_time_s, math.inf)
+    return TeamSummary(
+        n=result.n, successes=k, success_rate=k / result.n, success_ci_low=lo,
+        success_ci_high=hi, median_time_s=med, median_time_ci_low_s=medlo,
+        median_time_ci_high_s=medhi,
+        median_oracle_time_s=float(np.median(result.oracle_time_s)),
+        median_ratio=censored_median(ratio)[0],
+        mean_metres_per_uav=float(result.metres_flown.mean()),
+        found_rate=tuple(float(v) for v in (result.found_by >= 0).mean(axis=0)),
+    )  # fmt: skip

@@ -36,7 +36,7 @@ import numpy.typing as npt
 
 from rfseek.agents.team_base import SOURCE_MOTIONS, TeamAgent, TeamEpochResult, TeamView
 from rfseek.errors import ConfigError, RunError
-from rfseek.params import MAX_SOURCES, MAX_UAVS, WALK_SPEED_MPS
+from rfseek.params import MAX_SOURCES, MAX_UAVS, WALK_SPEED_MPS, TeamConfig
 from rfseek.radio.sensing import Sensor, sense_window
 from rfseek.radio.site import Site
 from rfseek.world import FloorPlan, shortest_flight
@@ -45,6 +45,7 @@ from rfseek.world.team import (
     SourceTrack,
     check_free_point,
     draw_source_cells,
+    floor_starts,
     spread_starts,
     walk_track,
 )
@@ -56,6 +57,7 @@ from .spec import EpisodeSpec
 
 __all__ = [
     "READINGS",
+    "START_RULES",
     "WALK_SPEED_MPS",
     "Mission",
     "MissionWorld",
@@ -71,6 +73,7 @@ __all__ = [
 ]
 
 READINGS = ("per-source", "sum")
+START_RULES = ("entry", "spread")
 WORLD_STREAM = 0x7EA4  # spawn-key tail of the mission's world generator ("team")
 _ORACLE_TOL_S = 0.01  # the moving-source bound's resolution [s]
 
@@ -163,8 +166,11 @@ class TeamSpec:
             navigator the default team flies K independent copies of.
         n_uavs: K ≥ 1.
         n_sources: M ≥ 1.
-        starts_m: given UAV starts [m] (at most K); the rest are spread from the entry point
-            (the first given start, else the plan's start) over the nearest free cells.
+        starts_m: given UAV starts [m] (at most K); the rest are placed by ``start_rule``
+            from the entry point (the first given start, else the plan's start).
+        start_rule: ``entry`` (the nearest free cells to the entry point: a team launched
+            from one door) or ``spread`` (over the floor's free space, ``floor_starts``);
+            docs/model.md §10.1.
         sources_m: given source positions [m] (at most M; default: the plan's source); the rest
             are drawn per mission uniformly over the free cell centres farther than r_v from
             every start.
@@ -181,6 +187,7 @@ class TeamSpec:
     n_uavs: int = 1
     n_sources: int = 1
     starts_m: tuple[tuple[float, float], ...] = ()
+    start_rule: str = "entry"
     sources_m: tuple[tuple[float, float], ...] = ()
     p_tx_dbm: tuple[float, ...] = ()
     motion: str = "still"
@@ -211,6 +218,11 @@ class TeamSpec:
                 "give a positive walking speed"
             )
         object.__setattr__(self, "walk_speed_mps", (slow, fast))
+        if self.start_rule not in START_RULES:
+            raise ConfigError(
+                f"--starts must be {', '.join(START_RULES)} or a CSV file x_m,y_m, got "
+                f"{self.start_rule!r}"
+            )
         plan = self.episode.plan
         spread_starts(plan, self.n_uavs, self.starts_m)  # validates the starts
         if len(self.sources_m) > self.n_sources:
@@ -243,6 +255,26 @@ class TeamSpec:
                 "use the geometric LOS rule with moving sources"
             )
 
+    @classmethod
+    def from_config(cls, episode: EpisodeSpec, team: TeamConfig) -> TeamSpec:
+        """The cell of missions of ``episode``'s world with the team options ``team`` (every
+        door's one builder: loads and checks ``source_path`` and a ``starts`` file)."""
+        from pathlib import Path
+
+        from rfseek.world.team import load_source_path, load_starts
+
+        path = None
+        if team.source_path is not None:
+            path = load_source_path(Path(team.source_path), episode.plan)
+        rule = team.starts
+        starts: tuple[tuple[float, float], ...] = ()
+        if rule not in START_RULES:
+            rule, starts = "entry", load_starts(Path(team.starts), episode.plan, team.uavs)
+        return cls(
+            episode=episode, n_uavs=team.uavs, n_sources=team.sources, starts_m=starts,
+            start_rule=rule, motion=team.source_motion, path=path, readings=team.readings,
+        )  # fmt: skip
+
     # -- the world of one mission ------------------------------------------------------------
 
     @property
@@ -253,7 +285,8 @@ class TeamSpec:
     @functools.cached_property
     def starts(self) -> tuple[tuple[float, float], ...]:
         """The K starts (the same in every mission)."""
-        return spread_starts(self.plan, self.n_uavs, self.starts_m)
+        rule = floor_starts if self.start_rule == "spread" else spread_starts
+        return rule(self.plan, self.n_uavs, self.starts_m)
 
     @property
     def drawn_sources(self) -> bool:
@@ -278,9 +311,13 @@ class TeamSpec:
                 tracks.append(walk_track(self.plan, p, self.walk_speed_mps, ep.t_max_s, rng))
             else:
                 tracks.append(SourceTrack.still(p))
+        return MissionWorld(starts, tuple(tracks), self.source_p_tx_dbm)
+
+    @property
+    def source_p_tx_dbm(self) -> tuple[float, ...]:
+        """(M,) the sources' transmit powers [dBm]: the given ones, then the channel's."""
         p_tx = [float(v) for v in self.p_tx_dbm]
-        p_tx += [float(ep.channel.p_tx_dbm)] * (self.n_sources - len(p_tx))
-        return MissionWorld(starts, tuple(tracks), tuple(p_tx))
+        return (*p_tx, *[float(self.episode.channel.p_tx_dbm)] * (self.n_sources - len(p_tx)))
 
     def source_spec(self, p_m: tuple[float, float]) -> EpisodeSpec:
         """The single-UAV spec with its source at ``p_m`` (its site fields follow the source)."""
@@ -298,6 +335,7 @@ class TeamSpec:
             per_source=self.readings == "per-source",
             source_motion=self.motion,
             walk_speed_mps=self.walk_speed_mps if self.motion == "walk" else None,
+            p_tx_dbm=self.source_p_tx_dbm,
         )
 
     @property

@@ -38,7 +38,8 @@ sources ``found`` and ``found_by`` so far, and ``is_success`` at the end.
 The single environment's (``plan``, ``speed_mps``, ``window_s``, ``channel``,
 ``obstacle_rule``, ``stop_margin_m``, ``success``, ``success_radius_m``, ``t_max_s``), and
 ``uavs`` (2), ``sources`` (1), ``source_motion`` (``still``), ``source_path`` (a CSV file
-for ``path``), ``readings`` (``per-source``), validated by the same declarations as the
+for ``path``), ``readings`` (``per-source``), ``starts`` (``entry``, ``spread`` or a CSV
+file ``x_m,y_m``), validated by the same declarations as the
 command line (``params.TeamConfig``).
 
 ## Seeding
@@ -50,7 +51,6 @@ s``), each later ``reset()`` the next mission; the random first epoch is flown b
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -63,7 +63,6 @@ from rfseek.errors import ConfigError
 from rfseek.params import check_team
 from rfseek.radio import Channel
 from rfseek.world import FloorPlan
-from rfseek.world.team import load_source_path
 
 from . import config
 
@@ -97,6 +96,7 @@ class TeamParallelEnv(ParallelEnv):
         source_motion: str = "still",
         source_path: str | os.PathLike[str] | None = None,
         readings: str = "per-source",
+        starts: str | os.PathLike[str] = "entry",
         render_mode: str | None = None,
     ) -> None:
         spec = config.build_spec(
@@ -106,16 +106,12 @@ class TeamParallelEnv(ParallelEnv):
         )  # fmt: skip
         team = check_team(
             uavs=uavs, sources=sources, source_motion=source_motion, readings=readings,
-            source_path=None if source_path is None else str(source_path),
+            source_path=None if source_path is None else str(source_path), starts=str(starts),
         )  # fmt: skip
         if render_mode is not None:
             raise ConfigError(f"render_mode must be None (no rendering yet), got {render_mode!r}")
         self.render_mode = None
-        path = None if source_path is None else load_source_path(Path(source_path), spec.plan)
-        self.team = TeamSpec(
-            episode=spec, n_uavs=team.uavs, n_sources=team.sources,
-            motion=team.source_motion, path=path, readings=team.readings,
-        )  # fmt: skip
+        self.team = TeamSpec.from_config(spec, team)
         self.possible_agents = [f"uav_{k}" for k in range(team.uavs)]
         self.agents: list[str] = []
         self._low, self._high = config.box_bounds(spec)

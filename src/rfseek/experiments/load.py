@@ -7,7 +7,9 @@
 - a robustness study folder (``study.json`` + ``columns/<source>/<wall>-sigma<σ>/<agent>/``,
   one comparison each);
 - the CSV of ``rfseek run`` (its parameters come from the ``<out>.json`` beside it, which
-  ``run`` writes; a CSV without one gives the episode columns only).
+  ``run`` writes; a CSV without one gives the episode columns only);
+- team results (a team run's CSV, a ``study team`` folder): one row per *mission* instead,
+  with the per-source and per-UAV columns (``experiments.load_team``).
 
 One row per episode. The columns, in this order (docs/model.md §5.2, §5.7):
 
@@ -64,6 +66,7 @@ from rfseek.errors import ConfigError, RfseekError
 
 from .cells import cell_id
 from .config_schema import ChannelConfig, MapConfig
+from .load_team import is_team_result, load_team
 from .store import (
     CELLS_DIR,
     CONFIG_FILE,
@@ -396,11 +399,14 @@ def _bool_keys(tables: list[_Table]) -> set[str]:
 def load(path: str | os.PathLike[str]) -> pd.DataFrame:
     """Every stored episode under ``path`` as one tidy DataFrame (module docstring: columns).
 
-    ``path``: a sweep, reproduce, compare or study folder, or the CSV of ``rfseek run``.
+    ``path``: a sweep, reproduce, compare or study folder, or the CSV of ``rfseek run``; a
+    team run's CSV or team study folder gives one row per mission (``load_team``).
     Read-only. Raises ``ConfigError`` for a path that is no rfseek result and
     ``MissingExtraError`` without pandas.
     """
     pd = require_pandas()
+    if is_team_result(Path(path)):
+        return load_team(Path(path))
     tables = _tables(path)
     keys = list(dict.fromkeys(k for t in tables for k in t.keys))
     record = [c for c in EPISODE_DTYPES if any(c in t.columns for t in tables)]
@@ -430,6 +436,11 @@ def load_summary(path: str | os.PathLike[str]) -> pd.DataFrame:
     from rfseek.engine import Summary
 
     pd = require_pandas()
+    if is_team_result(Path(path)):
+        raise ConfigError(
+            f"{path}: a team result (one row per mission); rfseek.load reads its missions, and "
+            "its cells' summaries are the team-study.csv or the table rfseek run printed"
+        )
     tables = _tables(path)
     fields = list(Summary.__dataclass_fields__)
     records = []

@@ -9,8 +9,10 @@ distances are an upper bound on the any-angle flight (at most ≈ 8 % longer).
 
 from __future__ import annotations
 
+import collections
 import functools
 import math
+import threading
 from typing import Protocol
 
 import numpy as np
@@ -21,6 +23,7 @@ from scipy.sparse import csgraph
 from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment_blocked
 
 __all__ = [
+    "GEODESIC_CACHE_BYTES",
     "MIN_STEP_M",
     "WallsGrid",
     "field_at",
@@ -78,12 +81,58 @@ def _free_graph(walls: npt.NDArray[np.bool_], cell_m: float) -> sparse.csr_array
     return sparse.csr_array((np.concatenate(weights), (r, c)), shape=(ny * nx, ny * nx))
 
 
-@functools.lru_cache(maxsize=4096)
+GEODESIC_CACHE_BYTES = 256 * 2**20  # the geodesic fields one process keeps [bytes]
+
+
+class _FieldCache:
+    """A least-recently-used cache of read-only arrays bounded by their bytes (thread-safe):
+    a count bound alone grows with the floor (4096 fields of the 240 × 150 office cells are
+    1.2 GB). An array larger than the whole bound is returned, not kept."""
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+        self.nbytes = 0
+        self._items: collections.OrderedDict[object, npt.NDArray[np.float64]] = (
+            collections.OrderedDict()
+        )
+        self._lock = threading.Lock()
+
+    def get(self, key: object) -> npt.NDArray[np.float64] | None:
+        with self._lock:
+            value = self._items.get(key)
+            if value is not None:
+                self._items.move_to_end(key)
+            return value
+
+    def put(self, key: object, value: npt.NDArray[np.float64]) -> None:
+        with self._lock:
+            if key in self._items or value.nbytes > self.max_bytes:
+                return
+            self._items[key] = value
+            self.nbytes += value.nbytes
+            while self.nbytes > self.max_bytes:
+                _, old = self._items.popitem(last=False)
+                self.nbytes -= old.nbytes
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+
+_GEODESIC_FIELDS = _FieldCache(GEODESIC_CACHE_BYTES)
+
+
 def geodesic_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64]:
-    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell`` (cached)."""
-    graph = free_cell_graph(plan)
-    dist = np.asarray(csgraph.dijkstra(graph, directed=False, indices=target_cell))
-    dist.setflags(write=False)
+    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell``.
+
+    Cached, least recently used first out, at most ``GEODESIC_CACHE_BYTES`` per process.
+    """
+    key = (plan, int(target_cell))
+    dist = _GEODESIC_FIELDS.get(key)
+    if dist is None:
+        graph = free_cell_graph(plan)
+        dist = np.asarray(csgraph.dijkstra(graph, directed=False, indices=target_cell))
+        dist.setflags(write=False)
+        _GEODESIC_FIELDS.put(key, dist)
     return dist
 
 

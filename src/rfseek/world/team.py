@@ -3,9 +3,14 @@
 Pure records and functions on a floor plan (no radio, no navigator), for the team engine
 (``rfseek.engine.team``, docs/model.md §10):
 
-- ``spread_starts``: K starts spread from one entry point, deterministic: the entry point,
-  then the centres of the free cells nearest to it (by distance, then row, then column), each
-  in the entry point's free region.
+- ``spread_starts``: K starts spread from one entry point (``--starts entry``), deterministic:
+  the entry point, then the centres of the free cells nearest to it (by distance, then row,
+  then column), each in the entry point's free region.
+- ``floor_starts``: K starts spread over the floor's free space (``--starts spread``),
+  deterministic per plan: the entry point kept, the others placed by farthest-point sampling
+  of the free cells by geodesic distance, then moved by geodesic Lloyd iterations to the
+  middle of the free space each one is nearest to.
+- ``load_starts``: K starts from a CSV file ``x_m,y_m`` (``--starts FILE``), one row per UAV.
 - ``draw_source_cells``: further sources drawn uniformly over the free cell centres of the
   start's region, farther than a radius from every start.
 - ``SourceTrack``: a source's position against time, piecewise linear between knots, held
@@ -30,6 +35,7 @@ import numpy.typing as npt
 
 from rfseek.errors import ConfigError, MapError
 
+from .distance import geodesic_field
 from .floorplan import FloorPlan, free_components
 from .geometry import point_free, segment_blocked
 from .oracle import shortest_flight
@@ -37,11 +43,15 @@ from .oracle import shortest_flight
 __all__ = [
     "SourceTrack",
     "draw_source_cells",
+    "floor_starts",
     "free_region_cells",
     "load_source_path",
+    "load_starts",
     "spread_starts",
     "walk_track",
 ]
+
+LLOYD_ROUNDS = 30  # most geodesic Lloyd rounds of ``floor_starts`` (they stop once none moves)
 
 
 def _cell(plan: FloorPlan, p: tuple[float, float]) -> tuple[int, int]:
@@ -97,6 +107,106 @@ def spread_starts(
                 f"only {len(starts)} free cells around the entry point {entry} m for "
                 f"{n_uavs} UAVs: use fewer UAVs"
             )
+    return tuple(starts)
+
+
+def floor_starts(
+    plan: FloorPlan, n_uavs: int, given_m: tuple[tuple[float, float], ...] = ()
+) -> tuple[tuple[float, float], ...]:
+    """K starts spread over the floor's free space (``--starts spread``, docs/model.md §10.1).
+
+    The given starts (checked; default the plan's start, the entry point) stay where they are;
+    the others are free cell centres of the entry point's region, chosen in two steps, both on
+    the free-cell graph's geodesic distance (``world.distance``: the distance a UAV flies):
+
+    1. farthest-point sampling: each next start the free cell farthest from every start so far
+       (the first such cell in row-major order on a tie);
+    2. Lloyd rounds: every free cell goes to its nearest start (the lowest index on a tie), and
+       each placed start moves to the free cell of its own share nearest (straight-line) to
+       the share's centroid; until no start moves, at most ``LLOYD_ROUNDS`` rounds.
+
+    Step 1 alone puts starts in the far corners; step 2 centres each in the free space it
+    covers, which shortens the flight from the nearest start to a victim anywhere on the floor.
+    Deterministic: the same plan gives the same starts (in every mission, on every machine).
+    Raises as ``spread_starts``.
+    """
+    spread_starts(plan, n_uavs, given_m)  # the same checks: K >= 1, no more starts than UAVs
+    fixed = [check_free_point(plan, "start", p) for p in given_m] or [plan.start_m]
+    entry = fixed[0]
+    cells = free_region_cells(replace(plan, start_m=entry))  # (n, 2) [iy, ix]
+    nx = plan.walls.shape[1]
+    flat = cells[:, 0] * nx + cells[:, 1]
+    centres = (cells[:, ::-1] + 0.5) * plan.cell_m  # (n, 2) [x, y] [m]
+    taken = {_cell(plan, p) for p in fixed}
+    free_cells = n_uavs - len(fixed)
+    if free_cells > len(cells) - len(taken):
+        raise ConfigError(
+            f"only {len(cells)} free cells on {plan.name!r} for {n_uavs} UAVs: use fewer UAVs"
+        )
+
+    def field(cell: tuple[int, int]) -> npt.NDArray[np.float64]:
+        return geodesic_field(plan, cell[0] * nx + cell[1])[flat]  # (n,) [m]
+
+    fixed_cells = [_cell(plan, p) for p in fixed]
+    nearest = np.min([field(c) for c in fixed_cells], axis=0)
+    placed: list[tuple[int, int]] = []
+    for _ in range(free_cells):
+        i = int(np.argmax(nearest))
+        placed.append((int(cells[i, 0]), int(cells[i, 1])))
+        nearest = np.minimum(nearest, field(placed[-1]))
+    for _ in range(LLOYD_ROUNDS if placed else 0):
+        share = np.argmin([field(c) for c in fixed_cells + placed], axis=0)  # (n,)
+        moved = []
+        for k in range(len(placed)):
+            mine = np.flatnonzero(share == len(fixed_cells) + k)
+            d2 = ((centres[mine] - centres[mine].mean(axis=0)) ** 2).sum(axis=1)
+            best = mine[int(np.argmin(d2))]
+            moved.append((int(cells[best, 0]), int(cells[best, 1])))
+        if moved == placed:
+            break
+        placed = moved
+    return (*fixed, *(_centre(plan, *c) for c in placed))
+
+
+def load_starts(path: Path, plan: FloorPlan, n_uavs: int) -> tuple[tuple[float, float], ...]:
+    """K starts from a CSV file with the header ``x_m,y_m``, one row per UAV (``--starts FILE``).
+
+    Every start inside the plan, clear of walls and in the plan's start region; exactly K rows.
+    Raises ``ConfigError`` or ``MapError`` naming the file, the row and the fix.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(
+            f"--starts {path}: cannot read it ({exc.strerror}); give entry, spread or a CSV "
+            "file x_m,y_m"
+        ) from None
+    rows = list(csv.reader(line for line in text.splitlines() if line.strip()))
+    if not rows or [c.strip() for c in rows[0]] != ["x_m", "y_m"]:
+        raise ConfigError(
+            f"--starts {path}: the first line must be the header 'x_m,y_m' (a UAV's start [m] "
+            "per row)"
+        )
+    starts: list[tuple[float, float]] = []
+    for k, row in enumerate(rows[1:], start=2):
+        try:
+            if len(row) != 2:
+                raise ValueError
+            x, y = (float(c) for c in row)
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError
+        except ValueError:
+            raise ConfigError(
+                f"--starts {path}, line {k}: expected two finite numbers x_m,y_m, got "
+                f"{','.join(row)!r}"
+            ) from None
+        check_free_point(plan, f"--starts {path}, line {k}: the start", (x, y))
+        starts.append((x, y))
+    if len(starts) != n_uavs:
+        raise ConfigError(
+            f"--starts {path}: {len(starts)} starts for --uavs {n_uavs}: give exactly one row "
+            "x_m,y_m per UAV"
+        )
     return tuple(starts)
 
 
