@@ -211,7 +211,7 @@ def team_command(
     Every chunk of missions is stored as it ends; --resume goes on from the first missing
     mission of each cell (docs/model.md §10.10).
 
-    Example: rfseek study team --out out/team-study --missions 20 --realistic-missions 6
+    Example: rfseek study team --out out/team-study --missions 12 --resume
     """
     from rfseek.experiments.team_study import (
         TeamStudyConfig,
