@@ -19,6 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 EXTRA_MODULES = ("pandas", "pyarrow", "optuna", "stable_baselines3", "torch", "mkdocs")
 
 
+# One worker builds the module's venv once (pytest-xdist --dist loadgroup, the Makefile's).
+pytestmark = pytest.mark.xdist_group("core_install")
+
+
 @pytest.fixture(scope="module")
 def core_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A venv with rfseek installed from this checkout, no extras."""

@@ -406,7 +406,7 @@ def load(path: str | os.PathLike[str]) -> pd.DataFrame:
     """
     pd = require_pandas()
     if is_team_result(Path(path)):
-        return load_team(Path(path))
+        return load_team(Path(path), pd)
     tables = _tables(path)
     keys = list(dict.fromkeys(k for t in tables for k in t.keys))
     record = [c for c in EPISODE_DTYPES if any(c in t.columns for t in tables)]

@@ -80,11 +80,9 @@ def _run_keys(path: Path) -> dict[str, Any]:
     return {**keys, **{k: team[k] for k in sorted(team) if k != "source_path"}}
 
 
-def load_team(path: Path) -> pd.DataFrame:
-    """The missions of a team run's CSV or of every stored cell of a team study."""
-    from .load import require_pandas
-
-    pd = require_pandas()
+def load_team(path: Path, pd: Any) -> pd.DataFrame:
+    """The missions of a team run's CSV or of every stored cell of a team study; ``pd`` is the
+    pandas module (``load.require_pandas``: the caller names the extra when it is missing)."""
     if path.is_file():
         frames = [_frame(path, _run_keys(path))]
     else:
