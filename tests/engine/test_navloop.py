@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -18,13 +19,14 @@ from rfseek.agents._compiled_bayes import (
     LOOP_LOG,
     LOOP_LOG10,
     LOOP_NDTR,
-    blas_order_holds,
+    gemv_cols,
     log_posterior,
     pairwise_sum,
     saturation_holds,
     ufunc1,
     ufunc2,
     ufunc_loops,
+    weighted_rows,
 )
 from rfseek.engine import EpisodeSpec, run_batch
 from rfseek.engine.batch import episode_rng
@@ -124,9 +126,74 @@ def test_compiled_runner_leaves_bayes_with_a_linear_average_on_the_python_loop()
     assert compiled_runner(EpisodeSpec(plan=plan, agent=make_agent("bayes"))) is not None
 
 
-def test_blas_order_holds_here() -> None:
-    # The reference machine's BLAS: where this fails, bayes quietly stays on the Python loop.
-    assert blas_order_holds()
+def _exact_fma(a: float, b: float, c: float) -> float:
+    """a·b + c rounded once: exact rational arithmetic, then float()'s correct rounding."""
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def _fixed_order_row(row: list[float], w: list[float]) -> float:
+    """The documented order of ``weighted_rows``, in plain Python: four FMA lanes over the
+    first m − m mod 4 columns reduced (l0 + l2) + (l1 + l3), then the tail."""
+    m = len(row)
+    m4 = m - m % 4
+    y = 0.0
+    if m4:
+        lanes = [0.0] * 4
+        for j in range(0, m4, 4):
+            for lane in range(4):
+                lanes[lane] = _exact_fma(row[j + lane], w[j + lane], lanes[lane])
+        y = (lanes[0] + lanes[2]) + (lanes[1] + lanes[3])
+    tail = m - m4
+    if tail == 1:
+        y = _exact_fma(row[m4], w[m4], y)
+    elif tail >= 2:
+        e = _exact_fma(row[m4], w[m4], row[m4 + 1] * w[m4 + 1])
+        if tail == 3:
+            e = _exact_fma(row[m4 + 2], w[m4 + 2], e)
+        y = y + e
+    return y
+
+
+def test_weighted_rows_is_the_fixed_fma_order_on_any_cpu() -> None:
+    # The order is written out in Python with exact FMAs, so no BLAS kernel and no CPU
+    # feature enters; the compiled loop's column-major variant gives the same bits.
+    rng = np.random.default_rng(20261222)
+    for m in range(1, 10):
+        mat = rng.uniform(40.0, 130.0, (257, m))
+        w = rng.uniform(0.0, 1.0, m)
+        w /= w.sum()
+        got = weighted_rows(mat, w)
+        want = [_fixed_order_row(list(row), list(w)) for row in mat]
+        np.testing.assert_array_equal(got, want)
+        cols = np.empty(257)
+        gemv_cols(np.ascontiguousarray(mat.T).reshape(-1), 257, m, w, cols)
+        np.testing.assert_array_equal(cols, got)
+
+
+def test_weighted_rows_refuses_mismatched_shapes() -> None:
+    with pytest.raises(ValueError, match="do not match"):
+        weighted_rows(np.ones((3, 4)), np.ones(3))
+
+
+def test_bayes_episodes_do_not_read_the_blas_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Today's reference: where ``@`` differs from the fixed order (another BLAS kernel), the
+    # navigators must not notice. Stand in for such a kernel by breaking ``@`` for the filter.
+    spec = EpisodeSpec(agent=make_agent("bayes-ptx"), **CELLS["toy-stop-radius"])
+    params = spec.kernel_params()
+    rng = episode_rng(3, 0)
+    table, site = spec.draw_channel(rng)
+    before, _ = run_python_episode(spec, spec.agent, params, table, site, rng)
+
+    class _NoMatmul(np.ndarray):
+        def __matmul__(self, other: object) -> object:
+            raise AssertionError("the filter used @")
+
+    real_log10 = np.log10
+    monkeypatch.setattr("rfseek.agents.bayes.np.log10", lambda x: real_log10(x).view(_NoMatmul))
+    rng = episode_rng(3, 0)
+    table, site = spec.draw_channel(rng)
+    after, _ = run_python_episode(spec, spec.agent, params, table, site, rng)
+    assert _same(before, after)
 
 
 def test_pairwise_sum_matches_numpy_sum() -> None:

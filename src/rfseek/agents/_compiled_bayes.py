@@ -9,11 +9,14 @@ do its filter update and its planner on arrays, with the same results bit for bi
   in the last bit for a few per cent of inputs; the compiled code calls those very loops
   (``numpy.ufunc._get_strided_loop``, the low-level access NumPy provides for compiled
   callers), with the strides NumPy uses, never a re-implementation.
-- **NumPy's summation orders**: the pairwise sum of ``ndarray.sum`` and the row-by-vector
-  product of ``loss @ weight`` as the BLAS kernel computes it (4-lane FMA accumulation, its
-  tail rule). ``blas_order_holds()`` checks the latter against ``@`` on this machine at
-  first use; where it does not hold (another BLAS build), ``engine.navloop`` keeps these
-  navigators on the Python loop.
+- **Fixed summation orders**: the pairwise sum of ``ndarray.sum``, and the weighted mean
+  path loss over a window's points in one fixed order, ``weighted_rows`` (4-lane FMA
+  accumulation reduced (l0 + l2) + (l1 + l3), then the tail: the order of OpenBLAS's
+  Haswell/Zen dgemv kernel), which ``BayesNavigator`` calls too. ``loss @ weight`` rounded
+  as each CPU's BLAS kernel does (OpenBLAS's Sandy Bridge and SkylakeX kernels sum in
+  another order), so the episodes depended on the CPU; with the one order they do not.
+  ``blas_order_holds()`` says whether this machine's ``@`` happens to agree (a diagnostic:
+  nothing depends on it).
 - **Constants where the loops saturate**: exp(x) is +0 for x ≤ −746 and SciPy's ndtr is 1
   for x ≥ 9 and 0 for x ≤ −40, so ``log_posterior`` calls those loops only on the other
   elements (once the posterior has concentrated, few). ``saturation_holds()`` checks the
@@ -58,6 +61,7 @@ __all__ = [
     "ufunc1_unsaturated",
     "ufunc2",
     "ufunc_loops",
+    "weighted_rows",
 ]
 
 LOOP_LOG10, LOOP_EXP, LOOP_HYPOT, LOOP_NDTR, LOOP_LOG = 0, 1, 2, 3, 4
@@ -311,9 +315,24 @@ def gemv_cols(
             out[i] = out[i] + e
 
 
+def weighted_rows(
+    mat: npt.NDArray[np.float64], weight: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """(n,) Σ_j mat[i, j]·weight[j] of an (n, m) matrix in ``gemv_rows``' fixed order (the
+    same bits on every CPU, unlike ``mat @ weight``, whose order is the BLAS kernel's)."""
+    mat = np.ascontiguousarray(mat, dtype=np.float64)
+    weight = np.ascontiguousarray(weight, dtype=np.float64)
+    if mat.ndim != 2 or weight.shape != (mat.shape[1],):
+        raise ValueError(f"weighted_rows: shapes {mat.shape} and {weight.shape} do not match")
+    out = np.empty(mat.shape[0])
+    gemv_rows(mat, mat.shape[1], weight, out)
+    return out
+
+
 @functools.cache
 def blas_order_holds(n_rows: int = 1031) -> bool:
-    """True if ``gemv_rows`` reproduces ``@`` bit for bit here, for 1..8 columns."""
+    """True if this machine's ``@`` gives ``gemv_rows``' bits, for 1..8 columns (OpenBLAS's
+    Haswell/Zen kernel; a diagnostic, the navigators use ``weighted_rows`` everywhere)."""
     rng = np.random.default_rng(20261215)
     for m in range(1, 9):
         mat = np.ascontiguousarray(rng.uniform(40.0, 130.0, (n_rows, m)))

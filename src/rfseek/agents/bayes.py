@@ -70,6 +70,7 @@ from rfseek.world.distance import (
 )
 from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS
 
+from ._compiled_bayes import weighted_rows
 from .base import EpochResult, Navigator
 from .view import WallGrid
 
@@ -304,9 +305,10 @@ class BayesNavigator(Navigator):
         loss = a1 + b1 * log_d2
         if use_max:
             loss = np.maximum(loss, a2 + b2 * log_d2)
+        # The weighted mean in one fixed order on every CPU (``@`` sums in its BLAS kernel's).
         if self.view.channel.average == "linear":
-            return np.asarray(-10.0 * np.log10((10.0 ** (-loss / 10.0)) @ weight))
-        return np.asarray(loss @ weight)
+            return np.asarray(-10.0 * np.log10(weighted_rows(10.0 ** (-loss / 10.0), weight)))
+        return weighted_rows(loss, weight)
 
     def _update(self, x0: float, y0: float, r: EpochResult) -> None:
         view = self.view

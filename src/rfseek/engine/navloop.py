@@ -28,7 +28,6 @@ from rfseek.agents._compiled import (
     texplore_fit,
 )
 from rfseek.agents._compiled_bayes import (
-    blas_order_holds,
     field_at,
     log_posterior,
     mean_pathloss_db,
@@ -439,7 +438,7 @@ def run_bayes_episode(
 def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None:
     """The compiled loop of a ``BayesAgent`` record (map known, dB average), or None."""
     view = spec.navigator_view
-    if not agent.map_known or view.channel.average != "db" or not blas_order_holds():
+    if not agent.map_known or view.channel.average != "db":
         return None
     nav = agent.navigator(view, np.random.default_rng(0))  # its checks; it draws nothing
     try:  # one helper entry per (record, view), however many batches run the cell
