@@ -87,12 +87,12 @@ def main(argv: list[str]) -> None:
     for name in argv[1:] or NAVIGATORS:
         spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
         params = spec.kernel_params()
-        runner = compiled_runner(spec)
-        assert runner is not None
         run_batch(spec, 2 * n, seed=1, workers=1)  # compile, cache the fields
         old_s = new_s = 0.0
         epochs = 0
         for _ in range(2):
+            runner = compiled_runner(spec)  # a fresh one per round, as each batch makes its
+            assert runner is not None  # own (bayes: its leg cache starts empty)
             for i in range(n):
                 rng = episode_rng(1, i)
                 table, site = spec.draw_channel(rng)

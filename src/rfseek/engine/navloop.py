@@ -15,6 +15,7 @@ subclasses, ``bayes-robust``, the map-free variants: they stay on ``pyloop``).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 
 import numba as nb
@@ -276,6 +277,58 @@ def _block_at(
     return block_of_cell[iy * nx + ix]
 
 
+# The window's mean path loss per hypothesis is a function of the leg alone (start, heading,
+# metres flown): legs recur across the episodes of a cell (the same start and floor plan),
+# so a runner keeps, per thread, the values of the first legs it meets, and a recurring leg
+# reads them back instead of K·m log10 (the same bits: nothing else changes).
+LEG_CACHE_BYTES = 48 * 2**20  # [B] per thread of a bayes runner
+LEG_CACHE_MAX_SLOTS = 8192
+
+
+def leg_cache(n_hypotheses: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
+                                          npt.NDArray[np.float64]]:  # fmt: skip
+    """Empty leg cache for K hypotheses: (S, 4) keys [bits of x0, y0, flown; heading],
+    (2·S,) open-addressing table of slots (−1 empty; its last element: slots used),
+    (S, K) values [dB]."""
+    slots = int(min(LEG_CACHE_MAX_SLOTS, max(1, LEG_CACHE_BYTES // (8 * n_hypotheses))))
+    table = np.full(2 * slots + 1, -1, dtype=np.int64)
+    table[-1] = 0
+    return np.zeros((slots, 4), dtype=np.int64), table, np.empty((slots, n_hypotheses))
+
+
+@nb.njit(cache=True, nogil=True)
+def _leg_slot(
+    keys: npt.NDArray[np.int64],
+    table: npt.NDArray[np.int64],
+    bits: npt.NDArray[np.int64],
+    insert: bool,
+) -> tuple[int, bool]:
+    """(slot, found) of the leg ``bits`` (x0, y0, flown as float bits, heading): a slot
+    holding it, or with ``insert`` a fresh one (−1 when the cache is full)."""
+    size = table.shape[0] - 1
+    h = bits[0] * 0x1E3779B97F4A7C15 + bits[1] * 0x42B2AE3D27D4EB4F
+    h = (h ^ (h >> 29)) + bits[2] * 0x165667B19E3779F9 + bits[3]
+    h = (h ^ (h >> 32)) % size
+    if h < 0:
+        h += size
+    while True:
+        slot = table[h]
+        if slot < 0:
+            break
+        if (keys[slot, 0] == bits[0] and keys[slot, 1] == bits[1]
+                and keys[slot, 2] == bits[2] and keys[slot, 3] == bits[3]):  # fmt: skip
+            return slot, True
+        h = h + 1 if h + 1 < size else 0
+    used = table[size]
+    if not insert or 2 * used >= size:
+        return -1, False
+    table[h] = used
+    table[size] = used + 1
+    for c in range(4):
+        keys[used, c] = bits[c]
+    return used, False
+
+
 @nb.njit(cache=True, nogil=True)
 def run_bayes_episode(
     p: EpisodeParams,
@@ -299,9 +352,12 @@ def run_bayes_episode(
     hi_dbm: float,
     revisit_penalty: float,
     saturate: bool,
+    leg_keys: npt.NDArray[np.int64],
+    leg_table: npt.NDArray[np.int64],
+    leg_values: npt.NDArray[np.float64],
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
-    as ``run_python_episode``."""
+    as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled."""
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     step_m = p.speed_mps * p.window_s
@@ -313,7 +369,10 @@ def run_bayes_episode(
     s2 = np.zeros(n_h)
     visits = np.zeros(n_h + 1, dtype=np.int64)  # index block + 1 (−1: a wall cell)
     work = np.empty(max(2 * n_h * along_m.shape[0], 4 * n_h))
-    pathloss = np.empty(n_h)
+    computed = np.empty(n_h)
+    pathloss = computed
+    leg = np.empty(4)
+    leg_bits = leg.view(np.int64)
     log_post = np.empty(n_h)
     last_n_eff = math.nan
     weight, bias = 0.0, 0.0
@@ -344,10 +403,17 @@ def run_bayes_episode(
             wb = _fetch_weight(key, n_eff)
             weight, bias = wb[0], wb[1]
             last_n_eff = n_eff
-        mean_pathloss_db(
-            loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a], HEADING_UY[a], flown,
-            work, pathloss,
-        )  # fmt: skip
+        leg[0], leg[1], leg[2] = x_nav, y_nav, flown
+        leg_bits[3] = a
+        slot, found = _leg_slot(leg_keys, leg_table, leg_bits, True)
+        if found:
+            pathloss = leg_values[slot]
+        else:
+            pathloss = leg_values[slot] if slot >= 0 else computed
+            mean_pathloss_db(
+                loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a], HEADING_UY[a],
+                flown, work, pathloss,
+            )  # fmt: skip
         s0 += weight
         for i in range(n_h):
             resid = mean - (bias - pathloss[i])
@@ -454,12 +520,23 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     spatial = view.channel.fading.domain == "spatial"
     lo, hi = (float(v) for v in agent.p_tx_range_dbm)
     saturate = saturation_holds()
-    return lambda p, table, site, rng: run_bayes_episode(
-        p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
-        grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
-        bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi, float(agent.revisit_penalty),
-        saturate,
-    )  # fmt: skip
+    caches = threading.local()  # one leg cache per thread, for this runner's batch
+
+    def run(
+        p: EpisodeParams, table: npt.NDArray[np.float64], site: Site | None,
+        rng: np.random.Generator,
+    ) -> tuple[float, bool, int, float, int, float, float]:  # fmt: skip
+        legs = getattr(caches, "legs", None)
+        if legs is None:
+            legs = caches.legs = leg_cache(hx.shape[0])
+        return run_bayes_episode(
+            p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
+            grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
+            bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi,
+            float(agent.revisit_penalty), saturate, *legs,
+        )  # fmt: skip
+
+    return run
 
 
 def compiled_runner(spec: EpisodeSpec) -> CompiledRunner | None:
