@@ -21,6 +21,7 @@ from rfseek.agents._compiled_bayes import (
     LOOP_NDTR,
     gemv_cols,
     log_posterior,
+    map_hypothesis,
     pairwise_sum,
     saturation_holds,
     ufunc1,
@@ -248,6 +249,33 @@ def test_log_posterior_saturated_equals_every_element_evaluated(estimate_p_tx: b
             assert underflow.any() and not underflow.all()
             z_high = (20.0 - s1 / s0) * np.sqrt(s0)
             assert (z_high >= 9.0).any() and (z_high < 9.0).any()
+
+
+@pytest.mark.parametrize("estimate_p_tx", [False, True])
+def test_map_hypothesis_is_the_argmax_of_the_log_posterior(estimate_p_tx: bool) -> None:
+    rng = np.random.default_rng(7)
+    loops = ufunc_loops()
+    n_h = 3100
+    log_prior = np.log(rng.dirichlet(np.ones(n_h)))
+    work = np.empty(6 * n_h)
+    pruned = 0
+    states = ((0.0, 1.0, 1.0), (0.02, 5.0, 1.0), (3.0, 40.0, 50.0), (40.0, 400.0, 5000.0),
+              (400.0, 10.0, 1e5), (5.0, 3.0, 1e-3))  # (S0, spread of S1/S0, misfit)  # fmt: skip
+    for s0, spread, fit in states:
+        for _ in range(5):
+            s1 = s0 * rng.normal(0.0, spread, n_h)
+            s2 = s1 * s1 / max(s0, 1e-9) + rng.exponential(fit, n_h)
+            s2[rng.integers(0, n_h, 3)] = s1[:3] ** 2 / max(s0, 1e-9)  # near-ties at the top
+            full, fast = np.empty(n_h), np.empty(n_h)
+            args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+            log_posterior(*args, full, True)
+            best = map_hypothesis(*args, fast, True)
+            assert best == int(np.argmax(full))
+            kept = np.isfinite(fast)
+            np.testing.assert_array_equal(fast[kept], full[kept])
+            assert (full[~kept] < full.max() - 746.0).all()
+            pruned += int((~kept).sum())
+    assert pruned > 0 or not estimate_p_tx  # the cut was taken
 
 
 def test_compiled_runner_covers_every_parameter_of_texplore() -> None:

@@ -54,6 +54,7 @@ __all__ = [
     "gemv_cols",
     "gemv_rows",
     "log_posterior",
+    "map_hypothesis",
     "mean_pathloss_db",
     "pairwise_sum",
     "saturation_holds",
@@ -594,3 +595,104 @@ def field_at(
         for k in range(9):
             best = min(best, base[9 * p + k] + gx[9 * p + k])
         out[p] = best
+
+
+PRUNE_BELOW_NATS = 748.0  # a hypothesis this far below the best's log posterior: exp is +0
+
+
+@nb.njit(cache=True, nogil=True)
+def map_hypothesis(
+    loops: npt.NDArray[np.int64],
+    s0: float,
+    s1: npt.NDArray[np.float64],
+    s2: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    lo_dbm: float,
+    hi_dbm: float,
+    work: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+    saturate: bool,
+) -> int:
+    """``argmax(log_posterior(...))``, the same index; ``out`` (K,) receives the log
+    posterior where it can be the maximum (−inf elsewhere); ``work`` holds at least 6·K.
+
+    With P_tx unknown (``bayes-ptx``) and ``saturate``, the P_tx mass term log[Φ(·) − Φ(·)]
+    (two ndtr per hypothesis) is evaluated only for hypotheses that can matter: the term is
+    ≤ 0, so u = −½(S2 − S1²/S0) + log prior bounds a hypothesis' log posterior from above
+    (rounding is monotone), and one whose u lies ``PRUNE_BELOW_NATS`` below the exact value
+    L of the hypothesis with the largest u is below the maximum by more than 746 nats: its
+    exp is +0 in the normaliser (adding +0 leaves the pairwise sum's bits) and it is not the
+    maximum. Elsewhere every hypothesis is evaluated (``log_posterior``).
+    """
+    n_h = s1.shape[0]
+    if not (estimate_p_tx and saturate and s0 != 0.0):
+        log_posterior(
+            loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work, out,
+            saturate,
+        )  # fmt: skip
+        return int(np.argmax(out))
+    s = 1.0 / math.sqrt(s0)
+    quad = work[:n_h]  # −½ (S2 − S1²/S0)
+    bound = work[n_h : 2 * n_h]
+    best = 0
+    has_nan = False
+    for i in range(n_h):
+        quad[i] = -0.5 * (s2[i] - s1[i] * (s1[i] / s0))
+        bound[i] = quad[i] + log_prior[i]
+        has_nan = has_nan or math.isnan(bound[i])
+        if bound[i] > bound[best]:  # the first maximum
+            best = i
+    if has_nan:  # NaN's own argmax rule: the full evaluation
+        log_posterior(
+            loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work, out,
+            saturate,
+        )  # fmt: skip
+        return int(np.argmax(out))
+    floor = np.full(1, MASS_FLOOR)
+    ufunc1(loops, LOOP_LOG, floor, floor, 1)
+    one = np.empty(2)  # the exact log posterior (before normalising) of ``best``
+    m = s1[best] / s0
+    one[0] = (hi_dbm - m) / s
+    one[1] = (lo_dbm - m) / s
+    ufunc1_unsaturated(loops, LOOP_NDTR, one, 2, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    one[0] = max(one[0] - one[1], MASS_FLOOR)
+    ufunc1_unsaturated(loops, LOOP_LOG, one, 1, MASS_FLOOR, floor[0], 1.0, 0.0)
+    cut = (quad[best] + one[0]) + log_prior[best] - PRUNE_BELOW_NATS
+    index = np.empty(n_h, dtype=np.int64)
+    zh = work[2 * n_h : 3 * n_h]
+    zl = work[3 * n_h : 4 * n_h]
+    k = 0
+    for i in range(n_h):
+        out[i] = -math.inf
+        if bound[i] >= cut:
+            index[k] = i
+            m = s1[i] / s0
+            zh[k] = (hi_dbm - m) / s
+            zl[k] = (lo_dbm - m) / s
+            k += 1
+    ufunc1_unsaturated(loops, LOOP_NDTR, zh, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    ufunc1_unsaturated(loops, LOOP_NDTR, zl, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    for j in range(k):
+        zh[j] = max(zh[j] - zl[j], MASS_FLOOR)
+    ufunc1_unsaturated(loops, LOOP_LOG, zh, k, MASS_FLOOR, floor[0], 1.0, 0.0)
+    top = -math.inf
+    log_l = work[4 * n_h : 5 * n_h]
+    for j in range(k):
+        i = index[j]
+        log_l[j] = (quad[i] + zh[j]) + log_prior[i]
+        top = max(top, log_l[j])
+    packed = zl  # the kept hypotheses' shifted values, then their exp
+    for j in range(k):
+        packed[j] = log_l[j] - top
+    ufunc1_unsaturated(loops, LOOP_EXP, packed, k, EXP_ZERO_BELOW, 0.0, math.inf, math.inf)
+    shifted = work[5 * n_h : 6 * n_h]
+    for i in range(n_h):
+        shifted[i] = 0.0
+    for j in range(k):
+        shifted[index[j]] = packed[j]
+    norm = top + math.log(pairwise_sum(shifted, 0, n_h))
+    for j in range(k):
+        out[index[j]] = log_l[j] - norm
+    return int(np.argmax(out))

@@ -30,7 +30,7 @@ from rfseek.agents._compiled import (
 )
 from rfseek.agents._compiled_bayes import (
     field_at,
-    log_posterior,
+    map_hypothesis,
     mean_pathloss_db,
     saturation_holds,
     ufunc_loops,
@@ -368,7 +368,7 @@ def run_bayes_episode(
     s1 = np.zeros(n_h)
     s2 = np.zeros(n_h)
     visits = np.zeros(n_h + 1, dtype=np.int64)  # index block + 1 (−1: a wall cell)
-    work = np.empty(max(2 * n_h * along_m.shape[0], 4 * n_h))
+    work = np.empty(max(2 * n_h * along_m.shape[0], 6 * n_h))
     computed = np.empty(n_h)
     pathloss = computed
     leg = np.empty(4)
@@ -427,11 +427,11 @@ def run_bayes_episode(
         if terminated or truncated:
             break
         # BayesNavigator.choose: descend the geodesic field to the MAP hypothesis.
-        log_posterior(
+        best = map_hypothesis(
             loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
             log_post, saturate,
         )  # fmt: skip
-        target = cell_index[np.argmax(log_post)]
+        target = cell_index[best]
         if target != goal:
             field = _fetch_field(key, target)
             goal = target
