@@ -119,7 +119,26 @@ def main(argv: list[str]) -> None:
         )
 
 
+def main_cell(argv: list[str]) -> None:
+    """CPU time of one compiled batch of N episodes (seed 1), after a 2-episode warm-up: a
+    cell's batch, where ``bayes``' leg cache meets the legs that recur across its episodes.
+    ``python benchmarks/test_bench_navigators.py cell 40 bayes bayes-ptx``"""
+    n = int(argv[0])
+    for name in argv[1:] or NAVIGATORS:
+        spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
+        run_batch(spec, 2, seed=1, workers=1)
+        t0 = time.process_time()
+        result = run_batch(spec, n, seed=1, workers=1)
+        cpu_s = time.process_time() - t0
+        epochs = int(result.epochs.sum())
+        print(f"{name}: {n} episodes, {epochs} epochs, {cpu_s:.2f} s CPU, "
+              f"{epochs / cpu_s:.3g} epochs/s", flush=True)  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["cell"]:
+        main_cell(sys.argv[2:])
+    else:
+        main(sys.argv[1:])
