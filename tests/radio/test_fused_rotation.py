@@ -1,4 +1,5 @@
-"""The fused 32-wave rotation (radio/fading.py intrinsics) against rotate_and_power, bit for bit."""
+"""The fused rotations (radio/fading.py intrinsics: 32 waves, and 32 + the LOS wave) against
+rotate_and_power and rotate_and_power_los, bit for bit."""
 
 from __future__ import annotations
 
@@ -12,15 +13,21 @@ import pytest
 from rfseek.radio import Channel, Fading, PathLoss
 from rfseek.radio.fading import (
     FUSED,
+    FUSED_LOS_WAVES,
     FUSED_STEPS,
     FUSED_WAVES,
     anchor_phasors,
     rotate32_power,
     rotate32_powers8,
+    rotate33_powers,
+    rotate33_powers8,
     rotate_and_power,
     step_rotors,
 )
+from rfseek.radio.pathloss import pathloss_db_from_d2
 from rfseek.radio.sensing import sense_leg
+from rfseek.radio.sensing_kernels import rotate_and_power_los
+from rfseek.radio.site import NO_GRID, NO_RHO, Site
 
 pytestmark = pytest.mark.skipif(not FUSED, reason="the intrinsics need the JIT")
 
@@ -154,3 +161,165 @@ def test_rotation_follows_the_written_order_on_any_cpu(waves: int) -> None:
     assert power == _fma_exact(si, si, sr * sr)
     np.testing.assert_array_equal(a[0], np.array(expect_re))
     np.testing.assert_array_equal(a[1], np.array(expect_im))
+
+
+# --- The Rician table of N = 32: 32 diffuse waves and the LOS wave (rotate33_*) ------------
+
+K_PLUS_1 = 1.0 + 10.0**0.7  # K = 7 dB, the realistic channel's LOS K-factor
+
+
+@nb.njit(cache=False)
+def _general_los(s: npt.NDArray[np.float64], steps: int, diffuse: bool) -> npt.NDArray[np.float64]:
+    out = np.empty(steps)
+    for i in range(steps):
+        out[i] = rotate_and_power_los(s[0], s[1], s[2], s[3], diffuse, K_PLUS_1)
+    return out
+
+
+@nb.njit(cache=False)
+def _fused_los(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
+    """(steps, 2): each step's LOS power and blocked (diffuse) power from the fused kernels."""
+    out = np.empty((steps, 2))
+    i = 0
+    while i + FUSED_STEPS <= steps:
+        powers = rotate33_powers8(s[0], s[1], s[2], s[3], K_PLUS_1)
+        for k in range(FUSED_STEPS):
+            out[i + k, 0] = powers[k]
+            out[i + k, 1] = powers[FUSED_STEPS + k]
+        i += FUSED_STEPS
+    while i < steps:
+        out[i, 0], out[i, 1] = rotate33_powers(s[0], s[1], s[2], s[3], K_PLUS_1)
+        i += 1
+    return out
+
+
+def _los_scratch(seed: int, step_m: float) -> npt.NDArray[np.float64]:
+    rng = np.random.default_rng(seed)
+    table = Fading(k_factor=K_PLUS_1 - 1.0, los_angle_rad=0.4).draw(rng).table
+    assert table.shape == (4, FUSED_LOS_WAVES)
+    s = np.empty((4, FUSED_LOS_WAVES))
+    x, y, heading = rng.uniform(-50.0, 50.0, 3)
+    anchor_phasors(table, x, y, s[0], s[1])
+    step_rotors(table, step_m * math.cos(heading), step_m * math.sin(heading), s[2], s[3])
+    return s
+
+
+def _assert_los_kernels_match(a: npt.NDArray[np.float64], steps: int) -> None:
+    fused_s, los_s, blocked_s = a.copy(), a.copy(), a.copy()
+    fused = _fused_los(fused_s, steps)
+    los, blocked = _general_los(los_s, steps, False), _general_los(blocked_s, steps, True)
+    np.testing.assert_array_equal(fused[:, 0].view(np.int64), los.view(np.int64))
+    np.testing.assert_array_equal(fused[:, 1].view(np.int64), blocked.view(np.int64))
+    np.testing.assert_array_equal(fused_s.view(np.int64), los_s.view(np.int64))  # the phasors
+    np.testing.assert_array_equal(fused_s.view(np.int64), blocked_s.view(np.int64))
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("steps", [1, 7, 8, 100, 1003])
+def test_fused_los_rotation_is_bit_for_bit_rotate_and_power_los(seed: int, steps: int) -> None:
+    a = _los_scratch(seed, 0.01 * (1 + seed))
+    _assert_los_kernels_match(a, steps)
+    assert len(set(_general_los(a.copy(), steps, True).tolist())) == steps  # the power moves
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_fused_los_rotation_on_random_phasors_and_rotors(seed: int) -> None:
+    """Arbitrary values, deep fades, big phasors, and a LOS wave that dominates the sum."""
+    rng = np.random.default_rng(200 + seed)
+    a = rng.normal(size=(4, FUSED_LOS_WAVES)) * np.array([[1e-3], [1e-3], [1.0], [1.0]])
+    a[:2, ::5] *= 1e6
+    a[:2, -1] *= 1e9  # the LOS wave: Σ + w − w is not Σ here
+    _assert_los_kernels_match(a, 64)
+
+
+def test_fused_los_rotation_follows_the_written_order() -> None:
+    """rotate33_powers against a pure-Python evaluation of the documented order (docs/model.md
+    §2.4): the 32 waves in lanes and the tree, then the LOS wave; blocked: (Σ + w) − w."""
+    rng = np.random.default_rng(33)
+    a = rng.normal(size=(4, FUSED_LOS_WAVES))
+    a[:2, -1] *= 1e3
+    w_re = [_fma_exact(a[0, m], a[2, m], -(a[1, m] * a[3, m])) for m in range(FUSED_LOS_WAVES)]
+    w_im = [_fma_exact(a[0, m], a[3, m], a[1, m] * a[2, m]) for m in range(FUSED_LOS_WAVES)]
+    sr, si = _sum_in_documented_order(w_re), _sum_in_documented_order(w_im)
+    dr, di = sr - w_re[-1], si - w_im[-1]
+
+    @nb.njit(cache=False)
+    def once(s: npt.NDArray[np.float64]) -> tuple[float, float]:
+        return rotate33_powers(s[0], s[1], s[2], s[3], K_PLUS_1)
+
+    los, blocked = once(a)
+    assert los == _fma_exact(si, si, sr * sr)
+    assert blocked == K_PLUS_1 * _fma_exact(di, di, dr * dr)
+    np.testing.assert_array_equal(a[0], np.array(w_re))
+    np.testing.assert_array_equal(a[1], np.array(w_im))
+
+
+def test_fused_los_rotation_intrinsics_refuse_other_arguments() -> None:
+    @nb.njit(cache=False)
+    def on_int_rows(s: npt.NDArray[np.int64]) -> tuple[float, float]:
+        return rotate33_powers(s[0], s[1], s[2], s[3], 2.0)
+
+    @nb.njit(cache=False)
+    def on_int_k(s: npt.NDArray[np.float64]) -> tuple[float, float]:
+        return rotate33_powers(s[0], s[1], s[2], s[3], 2)  # type: ignore[arg-type]
+
+    with pytest.raises(nb.errors.TypingError):
+        on_int_rows(np.zeros((4, FUSED_LOS_WAVES), dtype=np.int64))
+    with pytest.raises(nb.errors.TypingError):
+        on_int_k(np.zeros((4, FUSED_LOS_WAVES)))
+
+
+# A site leg in the engine's form: the site's runs, cells half LOS and half blocked.
+SITE_CELL_M = 0.5
+
+
+def _mixed_site(k_plus_1: float) -> Site:
+    los = np.zeros((40, 60), dtype=np.bool_)
+    los[:, ::2] = True  # columns of cells alternate LOS and blocked
+    return Site(
+        True, np.zeros(los.shape), los, SITE_CELL_M, k_plus_1, NO_GRID, NO_GRID, np.zeros(2),
+        1.0, NO_RHO,
+    )  # fmt: skip
+
+
+@nb.njit(cache=False)
+def _site_leg_reference(
+    lines: npt.NDArray[np.float64], p_tx_dbm: float, site: Site, s: npt.NDArray[np.float64],
+    src: tuple[float, float], x: float, y: float, dx: float, dy: float, n: int,
+) -> npt.NDArray[np.float64]:  # fmt: skip
+    """The site leg's samples, one rotate_and_power_los per sample (zero losses, no grids)."""
+    out = np.empty(n)
+    for i in range(n):
+        x += dx
+        y += dy
+        los = site.los[int(y / site.cell_m), int(x / site.cell_m)]
+        diffuse = site.k_plus_1 > 1.0 and not los
+        power = rotate_and_power_los(s[0], s[1], s[2], s[3], diffuse, site.k_plus_1)
+        power = max(power, 1e-30)
+        d2 = (x - src[0]) ** 2 + (y - src[1]) ** 2
+        out[i] = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power) + 0.0
+    return out
+
+
+@pytest.mark.parametrize("waves", [FUSED_WAVES, FUSED_LOS_WAVES])
+@pytest.mark.parametrize("n", [1, 7, 8, 13, 100, 403])
+def test_fused_site_leg_matches_the_general_rotation(waves: int, n: int) -> None:
+    """sense_leg with a site stores what rotate_and_power_los gives, bit for bit: the Rician
+    table across LOS and blocked cells (the 33-wave kernel), the Rayleigh one (32 waves)."""
+    channel = Channel(pathloss=PathLoss(model="3gpp-36.814"))
+    lines, p_tx = channel.pathloss.lines, float(channel.p_tx_dbm)
+    s = _los_scratch(5, 0.01) if waves == FUSED_LOS_WAVES else _scratch(5, 0.01)
+    site = _mixed_site(K_PLUS_1 if waves == FUSED_LOS_WAVES else 1.0)
+    ref = s.copy()
+    out = np.empty(n)
+    x0, y0, dx, dy, src = 3.0031, 4.0017, 0.0097, 0.0041, (25.0, 15.0)  # samples off cell edges
+    sense_leg(
+        lines, p_tx, 1, 0.0, np.random.default_rng(0), site, s[0], s[1], s[2], s[3], src[0],
+        src[1], x0, y0, dx, dy, n, False, out, 0,
+    )  # fmt: skip
+    expected = _site_leg_reference(lines, p_tx, site, ref, src, x0, y0, dx, dy, n)
+    np.testing.assert_array_equal(out.view(np.int64), expected.view(np.int64))
+    np.testing.assert_array_equal(s.view(np.int64), ref.view(np.int64))
+    if n >= 100:  # the leg crosses LOS and blocked cells
+        xs = x0 + dx * np.arange(1, n + 1)
+        assert len(set((xs / SITE_CELL_M).astype(int) % 2)) == 2

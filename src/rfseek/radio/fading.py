@@ -441,8 +441,16 @@ def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> fl
 # (the order of ``rotate_and_sum`` above, for N = 32). No fast-math flag is involved: the
 # order is written out. ``rotate32_powers8`` keeps
 # the phasors in registers over eight samples, loading and storing them once.
+#
+# The Rician table of N = 32 (32 diffuse waves, then the LOS wave: FUSED_LOS_WAVES = 33) has
+# ``rotate33_powers`` and ``rotate33_powers8``: the same 32-wave vectors, the LOS wave rotated
+# beside them in the same fma form, added after the tree (Σ + w_32, the "one by one" of
+# ``rotate_and_sum``), and both powers of ``rotate_and_power_los`` per step: |h|² and
+# (K + 1)·|(Σ + w_32) − w_32|² (the diffuse waves alone, where the site blocks the LOS), so a
+# caller may switch between them sample by sample.
 
 FUSED_WAVES = 32  # the table width the fused kernels are written for: N = 32, no LOS wave
+FUSED_LOS_WAVES = FUSED_WAVES + 1  # ... and with the Rician LOS wave (rotate33_*)
 FUSED_STEPS = 8  # samples per call of rotate32_powers8
 # Pure Python (NUMBA_DISABLE_JIT=1) has no intrinsics: the sensor then takes the general loop.
 FUSED = not getattr(nb_config, "DISABLE_JIT", 0)
@@ -462,9 +470,13 @@ def _phasor_rows(*arrays: nb_types.Type) -> bool:
     )
 
 
-def _emit_rotations(context, builder, signature, args, steps):
-    """LLVM IR of ``steps`` (1 or 8) rotations of 32 phasors; returns each step's |h|²."""
-    assert steps in (1, _LANES)
+def _emit_wave_sums(context, builder, signature, args, steps, tail):
+    """LLVM IR of ``steps`` (1 or 8) rotations of FUSED_WAVES + ``tail`` (0 or 1) phasors.
+
+    Returns each step's (Σ re, Σ im, tail re, tail im): the sums in the header's order (the
+    32 waves in eight lanes and the tree, then the tail wave added) and the rotated tail wave
+    (None without one). The first four arguments are the phasor rows."""
+    assert steps in (1, _LANES) and tail in (0, 1)
     f64 = llvm_ir.DoubleType()
     vec = llvm_ir.VectorType(f64, _LANES)
     i32, i64 = llvm_ir.IntType(32), llvm_ir.IntType(64)
@@ -474,13 +486,17 @@ def _emit_rotations(context, builder, signature, args, steps):
     fma_f64 = cgutils.get_or_insert_function(
         builder.module, llvm_ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64"
     )
-    blocks = []
-    for ty, value in zip(signature.args, args, strict=True):
-        data = builder.bitcast(
-            context.make_array(ty)(context, builder, value).data, vec.as_pointer()
-        )
+    blocks, tails = [], []
+    for ty, value in zip(signature.args[:4], args[:4], strict=True):
+        scalars = context.make_array(ty)(context, builder, value).data
+        data = builder.bitcast(scalars, vec.as_pointer())
         blocks.append([builder.gep(data, [llvm_ir.Constant(i64, t)]) for t in range(_BLOCKS)])
+        if tail:
+            tails.append(builder.gep(scalars, [llvm_ir.Constant(i64, FUSED_WAVES)]))
     re, im, rot_re, rot_im = ([builder.load(ptr, align=8) for ptr in row] for row in blocks)
+    t_re = t_im = t_rot_re = t_rot_im = None
+    if tail:
+        t_re, t_im, t_rot_re, t_rot_im = (builder.load(ptr, align=8) for ptr in tails)
 
     def take(v, w, lanes):
         mask = llvm_ir.Constant(llvm_ir.VectorType(i32, len(lanes)), lanes)
@@ -520,7 +536,7 @@ def _emit_rotations(context, builder, signature, args, steps):
         )
         return [builder.extract_element(total, llvm_ir.Constant(i32, k)) for k in range(_LANES)]
 
-    sums_re, sums_im = [], []
+    sums_re, sums_im, last = [], [], []
     for _ in range(steps):
         sum_re = sum_im = None
         for t in range(_BLOCKS):
@@ -531,14 +547,52 @@ def _emit_rotations(context, builder, signature, args, steps):
             sum_im = im[t] if sum_im is None else builder.fadd(sum_im, im[t])
         sums_re.append(sum_re)
         sums_im.append(sum_im)
-    powers = [
-        builder.call(fma_f64, [si, si, builder.fmul(sr, sr)])
-        for sr, si in zip(lane_sums(sums_re), lane_sums(sums_im), strict=True)
-    ]
+        if tail:
+            a, b = t_re, t_im
+            t_re = builder.call(fma_f64, [a, t_rot_re, builder.fneg(builder.fmul(b, t_rot_im))])
+            t_im = builder.call(fma_f64, [a, t_rot_im, builder.fmul(b, t_rot_re)])
+        last.append((t_re, t_im) if tail else (None, None))
+    steps_out = []
+    for sr, si, (l_re, l_im) in zip(lane_sums(sums_re), lane_sums(sums_im), last, strict=True):
+        if tail:  # the remaining wave added after the tree (header: "one by one")
+            sr, si = builder.fadd(sr, l_re), builder.fadd(si, l_im)
+        steps_out.append((sr, si, l_re, l_im))
     for t in range(_BLOCKS):
         builder.store(re[t], blocks[0][t], align=8)
         builder.store(im[t], blocks[1][t], align=8)
-    return powers
+    if tail:
+        builder.store(t_re, tails[0], align=8)
+        builder.store(t_im, tails[1], align=8)
+    return steps_out
+
+
+def _emit_power(builder, sr, si):
+    """|h|² = fma(Σ_im, Σ_im, Σ_re²)."""
+    f64 = llvm_ir.DoubleType()
+    fma_f64 = cgutils.get_or_insert_function(
+        builder.module, llvm_ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64"
+    )
+    return builder.call(fma_f64, [si, si, builder.fmul(sr, sr)])
+
+
+def _emit_rotations(context, builder, signature, args, steps):
+    """LLVM IR of ``steps`` (1 or 8) rotations of 32 phasors; returns each step's |h|²."""
+    sums = _emit_wave_sums(context, builder, signature, args, steps, 0)
+    return [_emit_power(builder, sr, si) for sr, si, _, _ in sums]
+
+
+def _emit_los_rotations(context, builder, signature, args, steps):
+    """LLVM IR of ``steps`` (1 or 8) rotations of 32 diffuse phasors and the LOS wave (the
+    33rd); returns each step's |h|², then each step's (K + 1)·|h − LOS wave|² (the diffuse
+    waves alone, ``rotate_and_power_los``), K + 1 the fifth argument."""
+    k_plus_1 = args[4]
+    sums = _emit_wave_sums(context, builder, signature, args, steps, 1)
+    full = [_emit_power(builder, sr, si) for sr, si, _, _ in sums]
+    diffuse = [
+        builder.fmul(k_plus_1, _emit_power(builder, builder.fsub(sr, l_re), builder.fsub(si, l_im)))
+        for sr, si, l_re, l_im in sums
+    ]
+    return full + diffuse
 
 
 @intrinsic
@@ -570,9 +624,54 @@ def _rotate32_powers8(typingctx, re, im, rot_re, rot_im):
     return sig, codegen
 
 
+def _los_args(re, im, rot_re, rot_im, k_plus_1) -> bool:
+    """The LOS intrinsics' argument check: four phasor rows and a float64 K + 1."""
+    return _phasor_rows(re, im, rot_re, rot_im) and k_plus_1 == nb_types.float64
+
+
+@intrinsic
+def _rotate33_powers(typingctx, re, im, rot_re, rot_im, k_plus_1):
+    """``rotate_and_power_los`` for exactly 33 waves (32 diffuse + the LOS wave), inlined
+    into the caller, bit for bit: (|h|², (K + 1)·|h_diffuse|²), the LOS and the blocked power.
+
+    The caller guarantees 33 elements per array (nothing is checked at run time)."""
+    if not _los_args(re, im, rot_re, rot_im, k_plus_1):
+        return None
+    sig = nb_types.UniTuple(nb_types.float64, 2)(re, im, rot_re, rot_im, k_plus_1)
+
+    def codegen(context, builder, signature, args):
+        powers = _emit_los_rotations(context, builder, signature, args, 1)
+        return context.make_tuple(builder, signature.return_type, powers)
+
+    return sig, codegen
+
+
+@intrinsic
+def _rotate33_powers8(typingctx, re, im, rot_re, rot_im, k_plus_1):
+    """Eight ``rotate33_powers`` steps, the phasors held in registers: the eight |h|², then
+    the eight (K + 1)·|h_diffuse|²."""
+    if not _los_args(re, im, rot_re, rot_im, k_plus_1):
+        return None
+    sig = nb_types.UniTuple(nb_types.float64, 2 * FUSED_STEPS)(re, im, rot_re, rot_im, k_plus_1)
+
+    def codegen(context, builder, signature, args):
+        powers = _emit_los_rotations(context, builder, signature, args, FUSED_STEPS)
+        return context.make_tuple(builder, signature.return_type, powers)
+
+    return sig, codegen
+
+
 _Phasors = npt.NDArray[np.float64]
 # The intrinsics under their typed names (what callers, and mypy, see).
 rotate32_power = cast("Callable[[_Phasors, _Phasors, _Phasors, _Phasors], float]", _rotate32_power)
 rotate32_powers8 = cast(
     "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], tuple[float, ...]]", _rotate32_powers8
+)
+rotate33_powers = cast(
+    "Callable[[_Phasors, _Phasors, _Phasors, _Phasors, float], tuple[float, float]]",
+    _rotate33_powers,
+)
+rotate33_powers8 = cast(
+    "Callable[[_Phasors, _Phasors, _Phasors, _Phasors, float], tuple[float, ...]]",
+    _rotate33_powers8,
 )

@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from .fading import (
     FUSED,
+    FUSED_LOS_WAVES,
     FUSED_STEPS,
     FUSED_WAVES,
     anchor_phasors,
@@ -25,6 +26,8 @@ from .fading import (
     phasor_power,
     rotate32_power,
     rotate32_powers8,
+    rotate33_powers,
+    rotate33_powers8,
     rotate_and_power,
     rotate_and_sum,
     step_rotors,
@@ -373,6 +376,17 @@ def _sense_leg_site(
     my, mx = shadow_db.shape if has_shadow else field_db.shape
     ox, oy = origin_m[0], origin_m[1]
     cap = run_cap(has_field or has_shadow, h, dx, dy, n)
+    # The paper's 32 waves (no mixture) or its Rician table (32 + the LOS wave): the fused
+    # rotation of radio/fading.py, eight samples a call across the runs (the 33-wave kernel
+    # gives both the LOS and the blocked power of each sample), the leg's last n mod 8 one at
+    # a time; bit for bit rotate_and_power_los.
+    fused32 = FUSED and generator == 1 and re.shape[0] == FUSED_WAVES and not mixture
+    fused33 = FUSED and generator == 1 and re.shape[0] == FUSED_LOS_WAVES
+    n_fused = n - n % FUSED_STEPS if fused32 or fused33 else 0
+    powers32: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    powers33: tuple[float, ...] = (
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    )  # fmt: skip
     i = 0
     while i < n:
         # The next run (radio/site.py): its cell terms, and its smooth terms exactly at its
@@ -416,8 +430,24 @@ def _sense_leg_site(
             x += dx
             y += dy
             gain_db = gain0_db + slope_db * j
-            if generator == 0:
+            at = i + j
+            if at < n_fused:
+                k = at % FUSED_STEPS
+                if fused33:
+                    if k == 0:
+                        powers33 = rotate33_powers8(re, im, rot_re, rot_im, k_plus_1)
+                    power = powers33[FUSED_STEPS + k] if diffuse else powers33[k]
+                else:
+                    if k == 0:
+                        powers32 = rotate32_powers8(re, im, rot_re, rot_im)
+                    power = powers32[k]
+            elif generator == 0:
                 power = 1.0
+            elif fused33:
+                los_power, blocked_power = rotate33_powers(re, im, rot_re, rot_im, k_plus_1)
+                power = blocked_power if diffuse else los_power
+            elif fused32:
+                power = rotate32_power(re, im, rot_re, rot_im)
             elif generator == 1:
                 power = rotate_and_power_los(re, im, rot_re, rot_im, diffuse, k_plus_1)
             else:
