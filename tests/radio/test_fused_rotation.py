@@ -55,11 +55,11 @@ def _fused(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
     return out
 
 
-def _scratch(seed: int, step_m: float) -> npt.NDArray[np.float64]:
+def _scratch(seed: int, step_m: float, fading: Fading | None = None) -> npt.NDArray[np.float64]:
+    """Phasors anchored at a random point and their rotors along a random heading."""
     rng = np.random.default_rng(seed)
-    table = Fading().draw(rng).table
-    assert table.shape == (4, FUSED_WAVES)
-    s = np.empty((4, FUSED_WAVES))
+    table = (fading or Fading()).draw(rng).table
+    s = np.empty(table.shape)
     x, y, heading = rng.uniform(-50.0, 50.0, 3)
     anchor_phasors(table, x, y, s[0], s[1])
     step_rotors(table, step_m * math.cos(heading), step_m * math.sin(heading), s[2], s[3])
@@ -70,6 +70,7 @@ def _scratch(seed: int, step_m: float) -> npt.NDArray[np.float64]:
 @pytest.mark.parametrize("steps", [1, 7, 8, 100, 1003])
 def test_fused_rotation_is_bit_for_bit_rotate_and_power(seed: int, steps: int) -> None:
     a = _scratch(seed, 0.01 * (1 + seed))
+    assert a.shape == (4, FUSED_WAVES)
     b = a.copy()
     general, fused = _general(a, steps), _fused(b, steps)
     np.testing.assert_array_equal(fused.view(np.int64), general.view(np.int64))
@@ -194,13 +195,8 @@ def _fused_los(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64
 
 
 def _los_scratch(seed: int, step_m: float) -> npt.NDArray[np.float64]:
-    rng = np.random.default_rng(seed)
-    table = Fading(k_factor=K_PLUS_1 - 1.0, los_angle_rad=0.4).draw(rng).table
-    assert table.shape == (4, FUSED_LOS_WAVES)
-    s = np.empty((4, FUSED_LOS_WAVES))
-    x, y, heading = rng.uniform(-50.0, 50.0, 3)
-    anchor_phasors(table, x, y, s[0], s[1])
-    step_rotors(table, step_m * math.cos(heading), step_m * math.sin(heading), s[2], s[3])
+    s = _scratch(seed, step_m, Fading(k_factor=K_PLUS_1 - 1.0, los_angle_rad=0.4))
+    assert s.shape == (4, FUSED_LOS_WAVES)
     return s
 
 
