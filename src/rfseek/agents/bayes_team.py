@@ -42,6 +42,7 @@ positions, not built here.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -82,6 +83,7 @@ __all__ = [
     "block_adjacency",
     "diffuse",
     "pick_peaks",
+    "plan_routes",
     "window_pathloss_db",
 ]
 
@@ -89,6 +91,9 @@ MAX_WALK_RATE = 0.2  # q: most of a block's mass moved to each neighbour per wal
 UNREACHABLE_COST_M = 1e9  # travel cost of a target a UAV cannot reach through free space [m]
 MASS_FLOOR = 1e-300  # smallest probability kept in a moving source's log posterior
 MOVE_CACHE_SIZE = 20_000  # points whose moves a UAV remembers (as bayes.py)
+ASSIGNMENTS = ("makespan", "sum")  # BayesTeamAgent.assignment's rules
+ROUTE_SEARCH_LIMIT = 4096  # most owner choices (K^U) ``plan_routes`` searches exhaustively
+ROUTE_SEARCH_SOURCES = 5  # most unfound sources it searches exhaustively (orders ≤ 5!)
 
 Moves = tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]
 """``heading_moves``'s (feasible (8,), end x (8,) [m], end y (8,) [m])."""
@@ -279,6 +284,69 @@ def assign_targets(cost_m: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
     return target
 
 
+def _route_key(
+    owner: tuple[int, ...], uav_m: npt.NDArray[np.float64], between_m: npt.NDArray[np.float64]
+) -> tuple[float, float, list[list[int]]]:
+    """(latest arrival [m], sum of arrivals [m], per UAV its best order) of one owner choice."""
+    k_uavs = uav_m.shape[0]
+    latest, total = 0.0, 0.0
+    routes: list[list[int]] = []
+    for k in range(k_uavs):
+        mine = [j for j, o in enumerate(owner) if o == k]
+        best: tuple[float, float, list[int]] = (0.0, 0.0, [])
+        if mine:
+            best = (math.inf, math.inf, [])
+            for order in itertools.permutations(mine):
+                arrive = float(uav_m[k, order[0]])
+                worst, acc = arrive, arrive
+                for a, b in itertools.pairwise(order):
+                    arrive += float(between_m[a, b])
+                    worst, acc = max(worst, arrive), acc + arrive
+                if (worst, acc) < best[:2]:
+                    best = (worst, acc, list(order))
+        latest, total = max(latest, best[0]), total + best[1]
+        routes.append(best[2])
+    return latest, total, routes
+
+
+def plan_routes(
+    uav_m: npt.NDArray[np.float64], between_m: npt.NDArray[np.float64]
+) -> list[list[int]]:
+    """Per UAV the sources it visits, in order, from the (K, U) travel costs UAV → source and
+    the (U, U) costs source → source [m]: the routes whose latest arrival is earliest (the
+    mission ends with the last source found), ties broken by the sum of arrivals.
+
+    Exhaustive over every owner per source (K^U choices, each UAV's best order) while K^U ≤
+    ``ROUTE_SEARCH_LIMIT`` and U ≤ ``ROUTE_SEARCH_SOURCES``; beyond that the max-min rule
+    (repeatedly, the source whose earliest arrival by any UAV, after that UAV's route so far,
+    is latest goes to that UAV). Unreachable (infinite) costs count as ``UNREACHABLE_COST_M``.
+    """
+    cost = np.where(np.isfinite(uav_m), uav_m, UNREACHABLE_COST_M)
+    between = np.where(np.isfinite(between_m), between_m, UNREACHABLE_COST_M)
+    k_uavs, n_src = cost.shape
+    if n_src <= ROUTE_SEARCH_SOURCES and k_uavs**n_src <= ROUTE_SEARCH_LIMIT:
+        best: tuple[float, float, list[list[int]]] | None = None
+        for owner in itertools.product(range(k_uavs), repeat=n_src):
+            key = _route_key(owner, cost, between)
+            if best is None or key[:2] < best[:2]:
+                best = key
+        assert best is not None
+        return best[2]
+    routes: list[list[int]] = [[] for _ in range(k_uavs)]
+    free_at = np.zeros(k_uavs)  # (K,) arrival at each UAV's last source so far [m]
+    left = list(range(n_src))
+    while left:
+        arrive = np.array(
+            [[free_at[k] + (between[routes[k][-1], j] if routes[k] else cost[k, j])
+              for k in range(k_uavs)] for j in left]
+        )  # fmt: skip
+        row = int(np.argmax(arrive.min(axis=1)))
+        k = int(np.argmin(arrive[row]))
+        routes[k].append(left.pop(row))
+        free_at[k] = arrive[row, k]
+    return routes
+
+
 # -- the record ---------------------------------------------------------------------------
 
 
@@ -303,6 +371,13 @@ class BayesTeamAgent:
         diffusion_scale: σ of the predict step per v·Δt [-] (*assumed*).
         path_speed_mps: speed assumed for a ``path`` source, whose speed the view does not
             give [m/s] (*assumed*: a brisk walk).
+        assignment: how the unfound sources' MAPs are shared out: ``makespan`` (routes: the
+            latest arrival over sources first, then their sum, a UAV may take several in
+            turn) or ``sum`` (one minimum-total-cost assignment of all targets, before
+            session 18).
+        reach_m: how far from a source a UAV finds it, taken off every leg of a route
+            (``makespan``) [m] (*assumed*: the paper's rule is met about 3.9 m out on
+            average, docs/model.md §5.1; the radius rule at r_v = 5 m).
     """
 
     grid_m: float = BayesAgent.grid_m
@@ -316,6 +391,8 @@ class BayesTeamAgent:
     retarget_m: float = 3.0
     diffusion_scale: float = 1.0
     path_speed_mps: float = 1.4
+    assignment: str = "makespan"
+    reach_m: float = 4.0
 
     def __post_init__(self) -> None:
         check_positive("grid_m", self.grid_m, "m")
@@ -325,7 +402,12 @@ class BayesTeamAgent:
         check_positive("suppression_radius_m", self.suppression_radius_m, "m")
         check_nonnegative("retarget_m", self.retarget_m, "m")
         check_nonnegative("diffusion_scale", self.diffusion_scale)
+        check_nonnegative("reach_m", self.reach_m, "m")
         check_positive("path_speed_mps", self.path_speed_mps, "m/s")
+        if self.assignment not in ASSIGNMENTS:
+            raise ConfigError(
+                f"assignment must be one of {', '.join(ASSIGNMENTS)}, got {self.assignment!r}"
+            )
         if not 0.0 <= self.min_peak_mass < 1.0:
             raise ConfigError(f"min_peak_mass must be in [0, 1), got {self.min_peak_mass!r}")
         for name in ("path_points", "hold_epochs"):
@@ -468,10 +550,11 @@ class BayesTeamNavigator(TeamNavigator):
 
     # -- targets and assignment ---------------------------------------------------------
 
-    def targets(self) -> list[tuple[int, int]]:
-        """The targets, [(source, hypothesis)]: every unfound source's MAP, then, while
-        UAVs remain, a further mode of the source whose modes cover the least mass."""
-        k = self.view.n_uavs
+    def targets(self, n_targets: int | None = None) -> list[tuple[int, int]]:
+        """The targets, [(source, hypothesis)]: every unfound source's MAP, then, up to
+        ``n_targets`` (default K), a further mode of the source whose modes cover the least
+        mass."""
+        k = self.view.n_uavs if n_targets is None else n_targets
         unfound = [m for m in range(self.view.n_sources) if not self.found[m]]
         p = self.params
         peaks = {
@@ -498,18 +581,27 @@ class BayesTeamNavigator(TeamNavigator):
             covered[m] += mass
         return chosen
 
-    def travel_cost_m(self, targets: list[tuple[int, int]]) -> npt.NDArray[np.float64]:
-        """(K, T) free-space distance from each UAV to each target [m]."""
-        cost = np.empty((self.view.n_uavs, len(targets)))
+    def travel_cost_m(
+        self,
+        targets: list[tuple[int, int]],
+        from_m: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]:
+        """(P, T) free-space distance to each target [m] from each point of ``from_m``
+        (P, 2) [m], by default the K UAVs."""
+        x_m, y_m = (self.x_m, self.y_m) if from_m is None else (from_m[:, 0], from_m[:, 1])
+        cost = np.empty((x_m.shape[0], len(targets)))
         for t, (_, h) in enumerate(targets):
             field = geodesic_field(self.plan, int(self.grid.cell_index[h]))
-            cost[:, t] = field_at(field, self.walls.shape, self.plan.cell_m, self.x_m, self.y_m)
+            cost[:, t] = field_at(field, self.walls.shape, self.plan.cell_m, x_m, y_m)
         return cost
 
     def assignment(self) -> list[tuple[int, int]] | None:
         """Per UAV its (source, hypothesis) target for the next epoch (None: all found);
         updates the held assignment (hysteresis)."""
-        targets = self.targets()
+        unfound = int((~self.found).sum())
+        by_routes = self.params.assignment == "makespan"
+        # Every mode a UAV might hold: with routes an idle UAV may take any of K − 1 extras.
+        targets = self.targets(unfound + self.view.n_uavs - 1 if by_routes else None)
         if not targets:
             self.held = None
             return None
@@ -519,10 +611,39 @@ class BayesTeamNavigator(TeamNavigator):
                 self.held = kept
                 self.held_epochs += 1
                 return kept
-        pick = assign_targets(self.travel_cost_m(targets))
-        self.held = [targets[int(t)] for t in pick]
+        if by_routes:
+            self.held = self._route_assignment(targets[:unfound])
+        else:
+            pick = assign_targets(self.travel_cost_m(targets))
+            self.held = [targets[int(t)] for t in pick]
         self.held_epochs = 1
         return self.held
+
+    def _route_assignment(self, maps: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """``makespan``: the MAPs shared out by ``plan_routes`` (each UAV with a route flies
+        to its first source), then the idle UAVs to further modes (``targets``) by minimum
+        total cost, and any still idle to its cheapest target."""
+        cost = self.travel_cost_m(maps)  # (K, U) [m]
+        xy = self.grid.xy_m
+        between = self.travel_cost_m(maps, xy[[h for _, h in maps]])  # (U, U) [m]
+        reach = self.params.reach_m
+        routes = plan_routes(np.maximum(cost - reach, 0.0), np.maximum(between - reach, 0.0))
+        out: list[tuple[int, int] | None] = [maps[r[0]] if r else None for r in routes]
+        idle = [k for k, t in enumerate(out) if t is None]
+        if not idle:
+            return [t for t in out if t is not None]
+        extras = self.targets(len(maps) + len(idle))[len(maps) :]
+        every = maps + extras
+        every_cost = self.travel_cost_m(every)  # (K, T) [m]
+        if extras:
+            sub = every_cost[np.ix_(idle, range(len(maps), len(every)))]
+            rows, cols = linear_sum_assignment(np.where(np.isfinite(sub), sub, UNREACHABLE_COST_M))
+            for r, c in zip(rows, cols, strict=True):
+                out[idle[int(r)]] = extras[int(c)]
+        for k in idle:
+            if out[k] is None:
+                out[k] = every[int(np.argmin(every_cost[k]))]
+        return [t for t in out if t is not None]
 
     def _follow(
         self, held: list[tuple[int, int]], targets: list[tuple[int, int]]
