@@ -20,6 +20,7 @@ from rfseek.agents.bayes_team import (
     block_spacing_m,
     diffuse,
     pick_peaks,
+    plan_routes,
 )
 from rfseek.agents.team_base import TeamAgent, TeamEpochResult, TeamView
 from rfseek.agents.view import WallGrid
@@ -159,6 +160,8 @@ def test_bayes_team_agent_is_a_team_agent_with_bayes_defaults() -> None:
         ({"min_peak_mass": 1.0}, "min_peak_mass"),
         ({"suppression_radius_m": -1.0}, "suppression_radius_m"),
         ({"path_speed_mps": 0.0}, "path_speed_mps"),
+        ({"assignment": "nearest"}, "assignment"),
+        ({"reach_m": -1.0}, "reach_m"),
     ],
 )
 def test_bayes_team_agent_refuses_bad_parameters(kwargs: dict[str, float], match: str) -> None:
@@ -338,6 +341,49 @@ def test_assign_targets_pairs_by_travel_cost_and_shares_leftovers() -> None:
     # Three UAVs, two targets: the third joins its cheapest; an unreachable cost is avoided.
     assert assign_targets(cost).tolist() == [0, 1, 0]
     assert assign_targets(np.array([[np.inf, 5.0], [1.0, 2.0]])).tolist() == [1, 0]
+
+
+def test_plan_routes_minimises_the_latest_arrival_not_the_sum() -> None:
+    # UAV 0 is 10 m from source 0, 20 m from source 1; UAV 1 is 12 m from 0, 40 m from 1.
+    cost = np.array([[10.0, 20.0], [12.0, 40.0]])
+    far = np.full((2, 2), 100.0)
+    # Sum: 0→0, 1→1 costs 50, 0→1, 1→0 costs 32, the makespan 20 against 40.
+    assert plan_routes(cost, far) == [[1], [0]]
+    assert assign_targets(cost).tolist() == [1, 0]  # here the sum agrees
+    # Where they differ: the sum's 1 + 30 = 31 < 15 + 20 = 35, the makespan's 20 < 30.
+    cost = np.array([[1.0, 20.0], [15.0, 30.0]])
+    assert assign_targets(cost).tolist() == [0, 1]
+    assert plan_routes(cost, far) == [[1], [0]]
+
+
+def test_plan_routes_sends_one_uav_to_two_sources_in_turn_when_that_is_sooner() -> None:
+    # Sources 0 and 1 are 2 m apart and 5 m from UAV 0; UAV 1 is 50 m from both.
+    cost = np.array([[5.0, 5.0], [50.0, 50.0]])
+    between = np.array([[0.0, 2.0], [2.0, 0.0]])
+    routes = plan_routes(cost, between)
+    assert sorted(routes[0]) == [0, 1] and routes[1] == []
+    # An unreachable source goes last; the greedy rule beyond the search limit agrees here.
+    big = np.full((70, 2), 50.0)
+    big[0] = 5.0
+    assert sorted(plan_routes(big, between)[0]) == [0, 1]
+    far = np.array([[0.0, 100.0], [100.0, 0.0]])
+    assert plan_routes(np.array([[np.inf, 3.0], [4.0, np.inf]]), far) == [[1], [0]]
+
+
+@pytest.mark.slow
+def test_makespan_routes_beat_the_sum_on_the_office() -> None:
+    """Four spread UAVs, three still victims (tuning seed 1, not the study's 0): the routes'
+    median time is below the old sum rule's, and no mission is slower by more than 10 s."""
+    spec = EpisodeSpec(plan=OFFICE, agent=BayesAgent(), t_max_s=600.0)
+    times = {}
+    for rule in ("makespan", "sum"):
+        team = TeamSpec(
+            episode=spec, n_uavs=4, n_sources=3, start_rule="spread",
+            agent=BayesTeamAgent(assignment=rule),
+        )  # fmt: skip
+        times[rule] = run_team_batch(team, 12, seed=1, workers=1).time_s
+    assert np.median(times["makespan"]) < np.median(times["sum"])
+    assert np.all(times["makespan"] <= times["sum"] + 10.0)
 
 
 def test_two_uavs_two_separated_modes_one_each() -> None:
