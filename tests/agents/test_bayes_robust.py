@@ -231,6 +231,33 @@ def test_robust_commit_planner_keeps_its_goal_until_another_scores_switch_ratio_
         RobustBayesAgent(travel_offset_m=0.0)
 
 
+def test_robust_commit_planner_goes_for_a_far_mode_with_more_mass() -> None:
+    """With the default D0 (50 m) a mode four times as far as another (10 m against 40 m of
+    flight) wins with 1.5 times its mass, as M / (D + D0) says: (40 + 50) / (10 + 50) = 1.5
+    (D0 = 20 m, the previous default, asked for 2.3 times: the UAV went for small near
+    modes, the tuning of docs/model.md §4.9)."""
+    agent = RobustBayesAgent(goal_radius_m=0.25)  # the disc holds the hypothesis alone
+    assert agent.travel_offset_m == 50.0
+    view = EpisodeSpec(plan=ROOMS, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    here = geodesic_field(nav.plan, nav._cell_at(nav.x_m, nav.y_m))
+    dist = here[nav.grid.cell_index]
+    near = int(np.argmin(np.abs(dist - 10.0)))
+    far = int(np.argmin(np.abs(dist - 4.0 * dist[near])))
+    d0 = agent.travel_offset_m
+    ratio = (dist[far] + d0) / (dist[near] + d0)
+    assert 1.45 < ratio < 1.55
+    _point_masses(nav, {near: 1.0, far: 1.1 * ratio})
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._goal == far
+    # The previous default keeps the near mode at that mass ratio.
+    old = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=20.0)
+    nav = old.navigator(view, np.random.default_rng(0))
+    _point_masses(nav, {near: 1.0, far: 1.1 * ratio})
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._goal == near
+
+
 def test_robust_los_hypotheses_take_the_los_exponent() -> None:
     """A hypothesis with no wall to the leg's middle is scored on the LOS line (n_LOS), one
     behind a wall on the NLOS line plus its wall loss; a repeated reading at the same place

@@ -176,7 +176,8 @@ class RobustBayesAgent:
             re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
-        travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1000).
+        travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
+            20 m before session 6 sent the UAV to small modes near it, docs/model.md §4.9).
         switch_ratio: how many times more another goal must score to replace the committed
             one [-] (*assumed*).
         residual_dof: ν of a Student-t innovation (heavy tail: one outlying reading cannot
@@ -202,7 +203,7 @@ class RobustBayesAgent:
     revisit_block_m: float = 2.0
     planner: str = "commit"
     goal_radius_m: float = 5.0
-    travel_offset_m: float = 20.0
+    travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
     residual_dof: float = 0.0
     censored: bool = True
