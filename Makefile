@@ -21,7 +21,7 @@ $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet '$(TORCH)'
 	$(BIN)/python -m pip install --quiet -e '.[dev,sb3,rt,docs,tune,data,team]'
 	$(BIN)/python -m pip install --quiet --no-deps -e examples/my_navigator
-	touch $@ $(VENV)/.run-installed
+	touch $@ $(VENV)/.run-installed $(VENV)/.docs-installed
 
 ## run: the main job on the built-in defaults: reproduce the paper (quick preset, minutes)
 run: $(VENV)/.run-installed

@@ -10,32 +10,27 @@ from __future__ import annotations
 
 import os
 import subprocess
-import venv
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from ._install_venv import StagedVenv
 
 ROOT = Path(__file__).resolve().parents[1]
 EXTRA_MODULES = ("pandas", "pyarrow", "optuna", "stable_baselines3", "torch", "mkdocs")
 
 
-# One worker builds the module's venv once (pytest-xdist --dist loadgroup, the Makefile's).
-pytestmark = pytest.mark.xdist_group("core_install")
+# The install tests share one venv (tests/_install_venv.py): one worker builds it, once
+# (pytest-xdist --dist loadgroup, the Makefile's).
+pytestmark = pytest.mark.xdist_group("install")
 
 
 @pytest.fixture(scope="module")
-def core_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A venv with rfseek installed from this checkout, no extras."""
-    where = tmp_path_factory.mktemp("core-venv") / "venv"
-    venv.EnvBuilder(with_pip=True).create(where)
-    python = where / "bin" / "python"
-    done = subprocess.run(
-        [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         str(ROOT)],
-        capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr[-3000:]
-    return where
+def core_venv(staged_venv: StagedVenv) -> Iterator[Path]:
+    """A venv with rfseek installed from this checkout's wheel, no extras."""
+    with staged_venv.only() as where:
+        yield where
 
 
 def _run(core_venv: Path, *argv: str, cwd: Path) -> subprocess.CompletedProcess[str]:

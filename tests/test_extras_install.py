@@ -1,30 +1,27 @@
 """Each researcher workflow of issue 14, end to end, from a clean venv with only its extra.
 
-One fresh virtual environment per workflow, holding the wheel built from this checkout and
-nothing else but what that workflow's install line names (``pip install 'rfseek[data]'``,
-``rfseek`` plus ``examples/my_navigator``, the CPU torch pin then ``'rfseek[sb3]'``,
-``'rfseek[tune]'``); every step goes through the installed ``rfseek`` console script or the
-venv's own Python, with no ``PYTHONPATH`` and a scratch folder as the working directory. Each
-test first checks that the other extras' modules are absent there, so a pass proves that the
-extra alone suffices (a dependency missing from an extra, an import of an extra from the core
-or a data file left out of the wheel fails here). One test per workflow, each with its own
-venv: under pytest-xdist a venv is never built twice.
+The venv holds the wheel built from this checkout and nothing else but what that workflow's
+install line names (``pip install 'rfseek[data]'``, ``rfseek`` plus ``examples/my_navigator``,
+the CPU torch pin then ``'rfseek[sb3]'``, ``'rfseek[tune]'``); every step goes through the
+installed ``rfseek`` console script or the venv's own Python, with no ``PYTHONPATH`` and a
+scratch folder as the working directory. Each test first checks that the other extras'
+modules are absent there, so a pass proves that the extra alone suffices (a dependency
+missing from an extra, an import of an extra from the core or a data file left out of the
+wheel fails here). The tests share one venv with the core wheel (``tests/_install_venv.py``):
+each adds its install lines, and after it every distribution they added is uninstalled and
+the core's versions put back, so each test sees what a fresh venv with its lines would hold.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import re
-import resource
-import subprocess
-import sys
-import time
 import tomllib
-import venv
 from pathlib import Path
 
 import pytest
+
+from ._install_venv import InstallVenv, ok, run
 
 ROOT = Path(__file__).resolve().parents[1]
 # The import names of every optional part of rfseek, by the install line that brings them.
@@ -37,37 +34,10 @@ OPTIONAL_MODULES = {
     "dask": ("dask",),
     "my_navigator": ("my_navigator",),
 }
-TIMEOUT_S = 900
-PIP = ("-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--no-compile")
 
-
-def _clean_env() -> dict[str, str]:
-    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-
-
-def _run(*argv: str | Path, cwd: Path) -> subprocess.CompletedProcess[str]:
-    """Run one command; print its wall and CPU time (``pytest -rP`` shows them)."""
-    cpu_before_s, wall_before_s = _children_cpu_s(), time.perf_counter()
-    done = subprocess.run(
-        [str(a) for a in argv], capture_output=True, text=True, cwd=cwd, env=_clean_env(),
-        timeout=TIMEOUT_S,
-    )  # fmt: skip
-    wall_s, cpu_s = time.perf_counter() - wall_before_s, _children_cpu_s() - cpu_before_s
-    shown = " ".join(Path(str(a)).name if os.sep in str(a) else str(a) for a in argv[:6])
-    print(f"{wall_s:6.1f} s wall {cpu_s:6.1f} s CPU  {shown}")
-    return done
-
-
-def _children_cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def _ok(done: subprocess.CompletedProcess[str]) -> str:
-    """The command succeeded without a traceback; returns its stdout."""
-    assert done.returncode == 0, (done.stdout + done.stderr)[-4000:]
-    assert "Traceback" not in done.stderr, done.stderr[-4000:]
-    return done.stdout
+# The install tests share one venv: one worker runs them all (pytest-xdist --dist loadgroup).
+pytestmark = pytest.mark.xdist_group("install")
+_run, _ok = run, ok
 
 
 def _torch_pin() -> str:
@@ -75,26 +45,6 @@ def _torch_pin() -> str:
     found = re.search(r"^TORCH\s*\?=\s*(\S+)\s*$", (ROOT / "Makefile").read_text(), re.M)
     assert found, "Makefile: no `TORCH ?= torch==X.Y.Z` line"
     return found.group(1)
-
-
-@pytest.fixture(scope="session")
-def rfseek_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The wheel ``pip install ROOT`` would build, built once (what a user gets from PyPI)."""
-    where = tmp_path_factory.mktemp("wheel")
-    _ok(_run(sys.executable, "-m", "pip", "wheel", "--quiet", "--disable-pip-version-check",
-             "--no-deps", "-w", where, ROOT, cwd=where))  # fmt: skip
-    (wheel,) = where.glob("rfseek-*.whl")
-    return wheel
-
-
-def _venv(where: Path, *installs: tuple[str | Path, ...]) -> Path:
-    """A fresh venv at ``where`` with each of ``installs`` pip-installed in turn."""
-    wall_before_s = time.perf_counter()
-    venv.EnvBuilder(with_pip=True).create(where)
-    print(f"{time.perf_counter() - wall_before_s:6.1f} s wall  venv.EnvBuilder(with_pip=True)")
-    for requirements in installs:
-        _ok(_run(where / "bin" / "python", *PIP, *requirements, cwd=where))
-    return where
 
 
 def _assert_only(env: Path, cwd: Path, *present: str) -> None:
@@ -133,8 +83,10 @@ print(json.dumps({
 
 
 @pytest.mark.slow
-def test_extras_data_reproduce_load_and_export_parquet(rfseek_wheel: Path, tmp_path: Path) -> None:
-    env = _venv(tmp_path / "venv", (f"{rfseek_wheel}[data]",))
+def test_extras_data_reproduce_load_and_export_parquet(
+    install_venv: InstallVenv, rfseek_wheel: Path, tmp_path: Path
+) -> None:
+    env = install_venv((f"{rfseek_wheel}[data]",))
     work = tmp_path / "work"
     work.mkdir()
     _assert_only(env, work, "data")
@@ -168,9 +120,9 @@ def test_extras_data_reproduce_load_and_export_parquet(rfseek_wheel: Path, tmp_p
 
 @pytest.mark.slow
 def test_extras_none_own_navigator_runs_compares_and_flies(
-    rfseek_wheel: Path, tmp_path: Path
+    install_venv: InstallVenv, rfseek_wheel: Path, tmp_path: Path
 ) -> None:
-    env = _venv(tmp_path / "venv", (rfseek_wheel,), (ROOT / "examples" / "my_navigator",))
+    env = install_venv((rfseek_wheel,), (ROOT / "examples" / "my_navigator",))
     work = tmp_path / "work"
     work.mkdir()
     _assert_only(env, work, "my_navigator")
@@ -205,9 +157,9 @@ def test_extras_none_own_navigator_runs_compares_and_flies(
 
 @pytest.mark.slow
 def test_extras_sb3_train_then_run_compare_and_fly_the_policy(
-    rfseek_wheel: Path, tmp_path: Path
+    install_venv: InstallVenv, rfseek_wheel: Path, tmp_path: Path
 ) -> None:
-    env = _venv(tmp_path / "venv", (_torch_pin(),), (f"{rfseek_wheel}[sb3]",))
+    env = install_venv((_torch_pin(),), (f"{rfseek_wheel}[sb3]",))
     work = tmp_path / "work"
     work.mkdir()
     _assert_only(env, work, "sb3")
@@ -264,9 +216,9 @@ def _trial_files(out: Path) -> list[tuple[str, int, bytes]]:
 
 @pytest.mark.slow
 def test_extras_tune_writes_best_and_resumes_without_redoing_trials(
-    rfseek_wheel: Path, tmp_path: Path
+    install_venv: InstallVenv, rfseek_wheel: Path, tmp_path: Path
 ) -> None:
-    env = _venv(tmp_path / "venv", (f"{rfseek_wheel}[tune]",))
+    env = install_venv((f"{rfseek_wheel}[tune]",))
     work = tmp_path / "work"
     work.mkdir()
     _assert_only(env, work, "tune")
