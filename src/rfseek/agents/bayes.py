@@ -286,29 +286,17 @@ class BayesNavigator(Navigator):
 
     def _mean_pathloss_db(self, x0: float, y0: float, r: EpochResult) -> npt.NDArray[np.float64]:
         """(K,) the window's path loss averaged over its sample points, per hypothesis [dB]."""
-        # The sample points: those before the stop point, then the stop point (where the UAV
-        # hovers) counted once per sample taken there.
-        m = self._along_m.shape[0]
-        k = int(np.searchsorted(self._along_m, r.flown_m, side="left"))
-        if k < m:
-            along = np.append(self._along_m[:k], r.flown_m)  # (k + 1,) [m]
-            weight = np.append(np.ones(k), m - k) / m
-        else:
-            along, weight = self._along_m, np.full(m, 1.0 / m)
-        ux, uy = HEADING_UX, HEADING_UY
-        px = x0 + along * ux[r.heading_flown]
-        py = y0 + along * uy[r.heading_flown]
-        d2 = (self._hx - px) ** 2 + (self._hy - py) ** 2  # (K, m) [m²]
-        # PathLoss.lines: PL = a + b·log10(d²), or the larger of two such lines.
-        a1, b1, a2, b2, d2_min, use_max = self._lines
-        log_d2 = np.log10(np.maximum(d2, d2_min))
-        loss = a1 + b1 * log_d2
-        if use_max:
-            loss = np.maximum(loss, a2 + b2 * log_d2)
-        # The weighted mean in one fixed order on every CPU (``@`` sums in its BLAS kernel's).
-        if self.view.channel.average == "linear":
-            return np.asarray(-10.0 * np.log10(weighted_rows(10.0 ** (-loss / 10.0), weight)))
-        return weighted_rows(loss, weight)
+        return window_pathloss_db(
+            self._lines,
+            self.view.channel.average,
+            self._hx,
+            self._hy,
+            self._along_m,
+            x0,
+            y0,
+            r.heading_flown,
+            r.flown_m,
+        )
 
     def _update(self, x0: float, y0: float, r: EpochResult) -> None:
         view = self.view
@@ -446,3 +434,44 @@ class BayesNavigator(Navigator):
             cost[a] += self.params.revisit_penalty * view.step_m * seen
         best = np.flatnonzero(cost <= cost.min() + 1e-9)
         return int(best[0] if best.shape[0] == 1 else rng.choice(best))
+
+
+def window_pathloss_db(
+    lines: npt.NDArray[np.float64],
+    average: str,
+    hx_m: npt.NDArray[np.float64],
+    hy_m: npt.NDArray[np.float64],
+    along_m: npt.NDArray[np.float64],
+    x0_m: float,
+    y0_m: float,
+    heading_flown: int,
+    flown_m: float,
+) -> npt.NDArray[np.float64]:
+    """(H,) a window's path loss averaged over its sample points, per hypothesis [dB].
+
+    The sample points at ``along_m`` [m] along the leg before the stop point, then the stop
+    point (where the UAV hovers) counted once per sample taken there; ``hx_m``, ``hy_m``
+    (H, 1) the hypotheses; ``lines`` is ``PathLoss.lines`` ([a1, b1, a2, b2, d_min²,
+    use_max]: PL = a + b·log10(d²), or the larger of two such lines); ``average`` the
+    channel's ("db" or "linear"). The weighted mean is summed in one fixed order on every CPU
+    (``weighted_rows``; ``@`` sums in its BLAS kernel's). Shared by ``BayesNavigator`` and
+    ``bayes-team``'s filters.
+    """
+    m = along_m.shape[0]
+    k = int(np.searchsorted(along_m, flown_m, side="left"))
+    if k < m:
+        along = np.append(along_m[:k], flown_m)  # (k + 1,) [m]
+        weight = np.append(np.ones(k), m - k) / m
+    else:
+        along, weight = along_m, np.full(m, 1.0 / m)
+    px = x0_m + along * HEADING_UX[heading_flown]
+    py = y0_m + along * HEADING_UY[heading_flown]
+    d2 = (hx_m - px) ** 2 + (hy_m - py) ** 2  # (H, m) [m²]
+    a1, b1, a2, b2, d2_min, use_max = lines
+    log_d2 = np.log10(np.maximum(d2, d2_min))
+    loss = a1 + b1 * log_d2
+    if use_max:
+        loss = np.maximum(loss, a2 + b2 * log_d2)
+    if average == "linear":
+        return np.asarray(-10.0 * np.log10(weighted_rows(10.0 ** (-loss / 10.0), weight)))
+    return weighted_rows(loss, weight)

@@ -53,7 +53,7 @@ from scipy import sparse
 from scipy.optimize import linear_sum_assignment
 
 from rfseek.errors import ConfigError, check_nonnegative, check_positive
-from rfseek.world.geometry import HEADING_UX, HEADING_UY, N_HEADINGS
+from rfseek.world.geometry import N_HEADINGS
 
 from .bayes import (
     BayesAgent,
@@ -63,6 +63,7 @@ from .bayes import (
     geodesic_field,
     heading_moves,
     hypothesis_grid,
+    window_pathloss_db,
 )
 from .team_base import TeamNavigator
 
@@ -100,43 +101,6 @@ Moves = tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.flo
 
 
 # -- the filter ---------------------------------------------------------------------------
-
-
-def window_pathloss_db(
-    channel: Channel,
-    hx_m: npt.NDArray[np.float64],
-    hy_m: npt.NDArray[np.float64],
-    along_m: npt.NDArray[np.float64],
-    x0_m: float,
-    y0_m: float,
-    heading_flown: int,
-    flown_m: float,
-) -> npt.NDArray[np.float64]:
-    """(H,) a window's path loss averaged over its sample points, per hypothesis [dB].
-
-    Copied from ``BayesNavigator._mean_pathloss_db`` (agents/bayes.py, private there): the
-    sample points at ``along_m`` [m] along the leg before the stop point, then the stop point
-    (where the UAV hovers) counted once per sample taken there; ``hx_m``, ``hy_m`` (H, 1).
-    """
-    m = along_m.shape[0]
-    k = int(np.searchsorted(along_m, flown_m, side="left"))
-    if k < m:
-        along = np.append(along_m[:k], flown_m)  # (k + 1,) [m]
-        weight = np.append(np.ones(k), m - k) / m
-    else:
-        along, weight = along_m, np.full(m, 1.0 / m)
-    px = x0_m + along * HEADING_UX[heading_flown]
-    py = y0_m + along * HEADING_UY[heading_flown]
-    d2 = (hx_m - px) ** 2 + (hy_m - py) ** 2  # (H, m) [m²]
-    # PathLoss.lines: PL = a + b·log10(d²), or the larger of two such lines.
-    a1, b1, a2, b2, d2_min, use_max = channel.pathloss.lines
-    log_d2 = np.log10(np.maximum(d2, d2_min))
-    loss = a1 + b1 * log_d2
-    if use_max:
-        loss = np.maximum(loss, a2 + b2 * log_d2)
-    if channel.average == "linear":
-        return np.asarray(-10.0 * np.log10((10.0 ** (-loss / 10.0)) @ weight))
-    return np.asarray(loss @ weight)
 
 
 class SourceFilter:
@@ -533,8 +497,8 @@ class BayesTeamNavigator(TeamNavigator):
             bias, fade_sd = fade_stats_db(self.channel, n_eff)
             weight = 1.0 / (fade_sd**2 + self.params.model_sigma_db**2)
             loss = window_pathloss_db(
-                self.channel, self._hx, self._hy, self._along_m[k],
-                float(self.x_m[k]), float(self.y_m[k]), heading, flown_m,
+                self.channel.pathloss.lines, self.channel.average, self._hx, self._hy,
+                self._along_m[k], float(self.x_m[k]), float(self.y_m[k]), heading, flown_m,
             )  # fmt: skip
             base = bias - loss
             for m in active:
