@@ -93,6 +93,7 @@ UNREACHABLE_COST_M = 1e9  # travel cost of a target a UAV cannot reach through f
 MASS_FLOOR = 1e-300  # smallest probability kept in a moving source's log posterior
 MOVE_CACHE_SIZE = 20_000  # points whose moves a UAV remembers (as bayes.py)
 ASSIGNMENTS = ("makespan", "sum")  # BayesTeamAgent.assignment's rules
+FIRST_EPOCHS = ("random", "prior")  # BayesTeamAgent.first_epoch's rules
 ROUTE_SEARCH_LIMIT = 4096  # most owner choices (K^U) ``plan_routes`` searches exhaustively
 ROUTE_SEARCH_SOURCES = 5  # most unfound sources it searches exhaustively (orders ≤ 5!)
 
@@ -357,6 +358,7 @@ class BayesTeamAgent:
     path_speed_mps: float = 1.4
     assignment: str = "makespan"
     reach_m: float = 4.0
+    first_epoch: str = "prior"
 
     def __post_init__(self) -> None:
         check_positive("grid_m", self.grid_m, "m")
@@ -368,6 +370,10 @@ class BayesTeamAgent:
         check_nonnegative("diffusion_scale", self.diffusion_scale)
         check_nonnegative("reach_m", self.reach_m, "m")
         check_positive("path_speed_mps", self.path_speed_mps, "m/s")
+        if self.first_epoch not in FIRST_EPOCHS:
+            raise ConfigError(
+                f"first_epoch must be one of {', '.join(FIRST_EPOCHS)}, got {self.first_epoch!r}"
+            )
         if self.assignment not in ASSIGNMENTS:
             raise ConfigError(
                 f"assignment must be one of {', '.join(ASSIGNMENTS)}, got {self.assignment!r}"
@@ -631,12 +637,16 @@ class BayesTeamNavigator(TeamNavigator):
 
     # -- the planner --------------------------------------------------------------------
 
-    def _block_at(self, x_m: float, y_m: float) -> int:
+    def _cell_at(self, x_m: float, y_m: float) -> int:
+        """The flat index of the map cell holding (x_m, y_m) [m] (clipped to the map)."""
         nx = self.walls.shape[1]
         cell = self.plan.cell_m
         ix = min(max(int(x_m / cell), 0), nx - 1)
         iy = min(max(int(y_m / cell), 0), self.walls.shape[0] - 1)
-        return int(self.grid.block_of_cell[iy * nx + ix])
+        return iy * nx + ix
+
+    def _block_at(self, x_m: float, y_m: float) -> int:
+        return int(self.grid.block_of_cell[self._cell_at(x_m, y_m)])
 
     def _moves(self, k: int, x_m: float, y_m: float) -> Moves:
         """``heading_moves`` of UAV k from (x_m, y_m), remembered per point."""
@@ -681,6 +691,31 @@ class BayesTeamNavigator(TeamNavigator):
             cost[a] += self.params.revisit_penalty * uav.step_m * seen
         best = np.flatnonzero(cost <= cost.min() + 1e-9)
         return int(best[0] if best.shape[0] == 1 else rng.choice(best))
+
+    def first_headings(self, rng: np.random.Generator) -> npt.NDArray[np.int64] | None:
+        """``first_epoch = "prior"``: each UAV toward the prior's centre of its share of the
+        floor (the hypotheses nearer to it than to any other UAV through free space, prior
+        weighted; the share's hypothesis nearest that centroid), by the planner; ``random``:
+        None, the engine's random first epoch."""
+        if self.params.first_epoch == "random" or self.view.n_uavs == 1:
+            return None
+        cells = self.grid.cell_index
+        starts = [self._cell_at(x, y) for x, y in zip(self.x_m, self.y_m, strict=True)]
+        dist = np.stack([geodesic_field(self.plan, c)[cells] for c in starts])  # (K, H) [m]
+        owner = np.argmin(dist, axis=0)
+        prior = np.exp(self.grid.log_prior)
+        xy = self.grid.xy_m
+        headings = np.empty(self.view.n_uavs, dtype=np.int64)
+        for k in range(self.view.n_uavs):
+            mine = np.flatnonzero((owner == k) & np.isfinite(dist[k]))
+            if mine.shape[0] == 0:
+                headings[k] = int(rng.integers(0, N_HEADINGS))
+                continue
+            w = prior[mine] / prior[mine].sum()
+            centre = w @ xy[mine]
+            h = int(mine[np.argmin(np.hypot(*(xy[mine] - centre).T))])
+            headings[k] = self._heading(k, int(cells[h]), rng)
+        return headings
 
     def choose(self, rng: np.random.Generator) -> npt.NDArray[np.int64]:
         """(K,) headings: each UAV toward its assigned target (UAV 0 first, then 1, …)."""

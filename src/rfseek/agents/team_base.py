@@ -118,6 +118,12 @@ class TeamEpochResult:
 class TeamNavigator(ABC):
     """One mission's team navigator: mutable state, created fresh per mission."""
 
+    def first_headings(self, rng: np.random.Generator) -> npt.NDArray[np.int64] | None:
+        """(K,) headings of the first epoch, chosen before any reading, or None (the default):
+        the engine draws them at random, as a single navigator's first epoch (docs/model.md
+        §10.5)."""
+        return None
+
     @abstractmethod
     def choose(self, rng: np.random.Generator) -> npt.NDArray[np.int64]:
         """(K,) headings (0..7) for the next epoch, one per UAV."""

@@ -652,7 +652,8 @@ def run_mission(
     """Mission ``index`` of the cell under root ``seed``; with ``trace``, its full log too."""
     mission = Mission(team, seed, index, stream=stream, trace=trace)
     nav = team.team_agent.team_navigator(team.view, mission.rng)
-    result = mission.fly(None)
+    first = nav.first_headings(mission.rng)
+    result = mission.fly(None if first is None else np.asarray(first, dtype=np.int64))
     while True:
         nav.observe(result, mission.rng)
         if mission.ended:
