@@ -25,7 +25,7 @@ from rfseek.agents.bayes_team import (
 from rfseek.agents.team_base import TeamAgent, TeamEpochResult, TeamView
 from rfseek.agents.view import WallGrid
 from rfseek.engine import EpisodeSpec, run_one
-from rfseek.engine.team import TeamSpec, run_team_batch
+from rfseek.engine.team import TeamSpec, run_mission, run_team_batch
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel
 from rfseek.world import builtin_map
@@ -162,6 +162,7 @@ def test_bayes_team_agent_is_a_team_agent_with_bayes_defaults() -> None:
         ({"path_speed_mps": 0.0}, "path_speed_mps"),
         ({"assignment": "nearest"}, "assignment"),
         ({"reach_m": -1.0}, "reach_m"),
+        ({"first_epoch": "ahead"}, "first_epoch"),
     ],
 )
 def test_bayes_team_agent_refuses_bad_parameters(kwargs: dict[str, float], match: str) -> None:
@@ -495,6 +496,88 @@ def test_walking_sources_diffuse_still_ones_do_not() -> None:
     # The motion model keeps the walker's posterior wider than the still source's.
     assert _mass_near(walk, 0, source, 3.0) < _mass_near(still, 0, source, 3.0)
     assert _mass_near(walk, 0, source, 3.0) > 0.1
+
+
+# -- the first epoch ----------------------------------------------------------------------
+
+
+def _share_gains(nav: BayesTeamNavigator, k: int) -> npt.NDArray[np.float64]:
+    """(8,) what each heading of UAV k from its start gains [m] on the free-space distance to
+    the hypothesis nearest the prior centroid of its share of the floor (worked by hand;
+    −inf where infeasible)."""
+    from rfseek.world.distance import field_at, geodesic_field
+
+    cells = nav.grid.cell_index
+    uavs = nav.view.uavs
+    starts = [nav._cell_at(float(u.start_m[0]), float(u.start_m[1])) for u in uavs]
+    dist = np.stack([geodesic_field(nav.plan, c)[cells] for c in starts])
+    mine = np.flatnonzero(np.argmin(dist, axis=0) == k)
+    w = np.exp(nav.grid.log_prior[mine])
+    centre = (w / w.sum()) @ nav.grid.xy_m[mine]
+    goal = int(cells[mine[np.argmin(np.hypot(*(nav.grid.xy_m[mine] - centre).T))]])
+    field = geodesic_field(nav.plan, goal)
+    walls = np.asarray(nav.plan.walls)
+    x, y = uavs[k].start_m
+    ok, ex, ey = heading_moves(
+        walls, uavs[k].cell_m, x, y, uavs[k].step_m, stop_rule=False, stop_margin_m=0.0
+    )
+    here = field_at(field, walls.shape, nav.plan.cell_m, np.array([x]), np.array([y]))[0]
+    gains = np.full(8, -np.inf)
+    gains[ok] = here - field_at(field, walls.shape, nav.plan.cell_m, ex[ok], ey[ok])
+    return gains
+
+
+@pytest.mark.parametrize("rule", ["entry", "spread"])
+def test_first_epoch_prior_flies_each_uav_toward_its_share_of_the_floor(rule: str) -> None:
+    spec = EpisodeSpec(plan=OFFICE, agent=BayesAgent())
+    team = TeamSpec(episode=spec, n_uavs=4, n_sources=3, start_rule=rule)
+    nav = BayesTeamAgent().team_navigator(team.view, np.random.default_rng(0))
+    assert isinstance(nav, BayesTeamNavigator)
+    headings = nav.first_headings(np.random.default_rng(0))
+    assert headings is not None and headings.shape == (4,) and headings.dtype == np.int64
+    aimed = 0
+    for k in range(4):
+        gains = _share_gains(nav, k)
+        if gains.max() < 0.5 * spec.step_m:
+            continue  # the share's centre at the start (Lloyd starts are centred): any heading
+        # The best feasible heading toward the share's centre.
+        assert gains[headings[k]] >= gains.max() - 1e-9
+        aimed += 1
+    assert aimed >= (3 if rule == "entry" else 1)  # the entry corner's shares lie ahead
+
+
+def test_first_epoch_is_the_engines_random_draw_for_random_and_for_one_uav() -> None:
+    view = _team_view([TOY.start_m, (10.25, 6.25)], 2)
+    rng = np.random.default_rng(0)
+    random = BayesTeamAgent(first_epoch="random").team_navigator(view, rng)
+    assert random.first_headings(rng) is None
+    one = _team_view([TOY.start_m], 2)  # one UAV: bayes's random first epoch, as alone
+    assert BayesTeamAgent().team_navigator(one, rng).first_headings(rng) is None
+    prior = BayesTeamAgent().team_navigator(view, rng).first_headings(rng)
+    assert prior is not None and prior.shape == (2,)
+
+
+def test_first_epoch_prior_is_what_the_engine_flies_and_repeats_per_seed() -> None:
+    spec = EpisodeSpec(plan=OFFICE, agent=BayesAgent(), t_max_s=3.0)
+    team = TeamSpec(episode=spec, n_uavs=4, n_sources=2, start_rule="entry", agent=BayesTeamAgent())
+    nav = BayesTeamAgent().team_navigator(team.view, np.random.default_rng(0))
+    assert isinstance(nav, BayesTeamNavigator)
+    for seed in (2, 3):
+        _, trace = run_mission(team, seed, 0, trace=True)
+        _, again = run_mission(team, seed, 0, trace=True)
+        assert trace is not None and again is not None
+        np.testing.assert_array_equal(trace.uav_m, again.uav_m)
+        step = trace.uav_m[1] - trace.uav_m[0]  # (K, 2) [m]: the first epoch flown
+        checked = 0
+        for k in range(4):
+            gains = _share_gains(nav, k)
+            heading = int(np.argmax(gains))
+            unique = gains[heading] - np.sort(gains)[-2] > 1e-9
+            if gains[heading] >= 0.5 * spec.step_m and unique:
+                unit = np.array([np.cos(heading * np.pi / 4.0), np.sin(heading * np.pi / 4.0)])
+                np.testing.assert_allclose(step[k], unit * spec.step_m, atol=1e-9)
+                checked += 1
+        assert checked >= 1
 
 
 # -- determinism --------------------------------------------------------------------------

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 from rfseek.agents import AGENTS
+from rfseek.agents.team_base import TeamEpochResult, TeamNavigator, TeamView
 from rfseek.engine import EpisodeSpec, run_one
 from rfseek.engine.kernel import Epoch, step
 from rfseek.engine.team import (
@@ -395,3 +397,52 @@ def test_team_walking_source_carries_its_wall_field_along() -> None:
     iy, ix = 21, 14
     assert south.loss_db[iy, ix] > north.loss_db[iy, ix] + 1.0
     assert south.shadow_db is site.shadow_db
+
+
+@dataclass(frozen=True)
+class _Heading:
+    """A team agent flying every UAV on one heading, the first epoch included (or not)."""
+
+    heading: int
+    first: bool = True
+
+    @property
+    def label(self) -> str:
+        return "heading"
+
+    def team_navigator(self, view: TeamView, rng: np.random.Generator) -> TeamNavigator:
+        return _HeadingTeam(self, view.n_uavs)
+
+
+class _HeadingTeam(TeamNavigator):
+    def __init__(self, agent: _Heading, k: int) -> None:
+        self.agent, self.k = agent, k
+
+    def first_headings(self, rng: np.random.Generator) -> npt.NDArray[np.int64] | None:
+        return np.full(self.k, self.agent.heading, dtype=np.int64) if self.agent.first else None
+
+    def choose(self, rng: np.random.Generator) -> npt.NDArray[np.int64]:
+        return np.full(self.k, self.agent.heading, dtype=np.int64)
+
+    def observe(self, result: TeamEpochResult, rng: np.random.Generator) -> None:
+        pass
+
+
+def test_team_engine_flies_a_navigators_first_headings_else_draws_them() -> None:
+    spec = EpisodeSpec(plan=box_plan(), agent=AGENTS["random-walk"], t_max_s=4.0)
+    east = TeamSpec(episode=spec, n_uavs=3, n_sources=1, agent=_Heading(0))
+    _, trace = run_mission(east, 1, 0, trace=True)
+    assert trace is not None
+    np.testing.assert_allclose(trace.uav_m[1] - trace.uav_m[0], [[spec.step_m, 0.0]] * 3)
+    north = TeamSpec(episode=spec, n_uavs=3, n_sources=1, agent=_Heading(2, first=False))
+    drawn = [run_mission(north, 1, i, trace=True)[1] for i in range(4)]
+    firsts = {tuple(np.round(t.uav_m[1] - t.uav_m[0], 9).ravel()) for t in drawn if t}
+    assert len(firsts) > 1  # None: the engine's random first epoch, mission by mission
+    for t in drawn:
+        assert t is not None
+        np.testing.assert_allclose(t.uav_m[2] - t.uav_m[1], [[0.0, spec.step_m]] * 3)
+    # Independent copies keep the engine's random first epoch (their results unchanged).
+    copies = TeamSpec(episode=spec, n_uavs=2).team_agent.team_navigator(
+        TeamSpec(episode=spec, n_uavs=2).view, np.random.default_rng(0)
+    )
+    assert copies.first_headings(np.random.default_rng(0)) is None
