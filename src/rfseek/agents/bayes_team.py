@@ -5,6 +5,11 @@ one hypothesis per free block of about ``grid_m``), with ``bayes``'s likelihood 
 average (agents/bayes.py, docs/model.md §4.7): every UAV's reading of source m updates source
 m's posterior (the measurements are broadcast), so K UAVs gather K readings per epoch.
 
+The first epoch (``first_epoch = "prior"``, K ≥ 2): before any reading, each UAV flies the
+planner's heading toward the hypothesis nearest the prior-weighted centroid of its *share*
+(the hypotheses nearer to it than to any other UAV through free space); ``random``, and one
+UAV, leave the engine's random first epoch.
+
 Each epoch:
 
 1. **Predict** (moving sources only, ``walk`` or ``path``): a diffusion step of per-axis
@@ -343,6 +348,8 @@ class BayesTeamAgent:
         reach_m: how far from a source a UAV finds it, taken off every leg of a route
             (``makespan``) [m] (*assumed*: the paper's rule is met about 3.9 m out on
             average, docs/model.md §5.1; the radius rule at r_v = 5 m).
+        first_epoch: ``prior`` (each UAV toward the centre of its share of the floor, K ≥ 2)
+            or ``random`` (the engine's draw, before session 19).
     """
 
     grid_m: float = BayesAgent.grid_m

@@ -13,8 +13,10 @@ measurements are broadcast). It never sees a source position, only what the UAVs
   source (packets carry an ID) or the sum of the powers received, and the sources' motion
   model; never the sources' positions or paths.
 - **What it returns**: ``choose(rng)`` returns K headings, integers 0..7 (a·45° CCW from
-  east), one per UAV; the obstacle rule may fly others (``heading_flown``).
-- **What it observes**: after every epoch, the random first one included,
+  east), one per UAV; the obstacle rule may fly others (``heading_flown``). The first epoch
+  is the engine's random draw unless ``first_headings(rng)`` returns K headings (chosen
+  before any reading, from the starts and the floor alone).
+- **What it observes**: after every epoch, the first one included,
   ``observe(result, rng)`` gets one ``TeamEpochResult``: every UAV's position, headings,
   window averages and samples, and which sources have been found so far.
 - **Seeding**: every draw from ``rng``, the mission's generator, so a mission's result depends
