@@ -186,21 +186,21 @@ def _tree_stats(
     y: npt.NDArray[np.float64],
     rows: npt.NDArray[np.int64],
     n_rows: int,
-    n_states: int,
-    n_actions: int,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """``fit_tree_table``'s per-(s, a) count, Σ y and Σ y² over ``rows[:n_rows]``, summed in
-    row order (as ``np.bincount``)."""
-    count = np.zeros((n_states, n_actions))
-    total = np.zeros((n_states, n_actions))
-    squares = np.zeros((n_states, n_actions))
+    count: npt.NDArray[np.float64],
+    total: npt.NDArray[np.float64],
+    squares: npt.NDArray[np.float64],
+) -> None:
+    """``fit_tree_table``'s per-(s, a) count, Σ y and Σ y² (S, A) over ``rows[:n_rows]``,
+    summed in row order (as ``np.bincount``), into ``count``, ``total``, ``squares``."""
+    count[...] = 0.0
+    total[...] = 0.0
+    squares[...] = 0.0
     for i in range(n_rows):
         k = rows[i]
         s, a = x[k, 0], x[k, 1]
         count[s, a] += 1.0
         total[s, a] += y[k]
         squares[s, a] += y[k] * y[k]
-    return count, total, squares
 
 
 @nb.njit(cache=True, nogil=True)
@@ -228,22 +228,25 @@ def texplore_fit(
     for i in range(n_exp):
         ds_f[i] = ds[i]
     span = 2 * n_states - 1
+    count = np.empty((n_states, n_actions))  # one tree's sample statistics, reused
+    total = np.empty((n_states, n_actions))
+    squares = np.empty((n_states, n_actions))
+    mean = np.empty((n_states, n_actions))  # _grow_tree writes every (s, a)
+    leaf = np.empty((n_states, n_actions), dtype=np.int64)
     for j in range(n_trees):
         n_rows = 0
         for i in range(n_exp):
             if member[i, j]:
                 rows[n_rows] = i
                 n_rows += 1
-        count, total, squares = _tree_stats(x, r, rows, n_rows, n_states, n_actions)
-        mean = np.zeros((n_states, n_actions))
-        leaf = np.zeros((n_states, n_actions), dtype=np.int64)
+        _tree_stats(x, r, rows, n_rows, count, total, squares)
         _grow_tree(count, total, squares, min_leaf, split_fraction, rng, mean, leaf)
         reward += mean
         if n_states == 1:
             for a in range(n_actions):
                 prob[0, a, 0] += 1.0
             continue
-        count, total, squares = _tree_stats(x, ds_f, rows, n_rows, n_states, n_actions)
+        _tree_stats(x, ds_f, rows, n_rows, count, total, squares)
         _grow_tree(count, total, squares, min_leaf, split_fraction, rng, mean, leaf)
         # TexploreNavigator._leaf_distribution: each leaf's empirical s' − s, applied at s.
         n_leaves = 0

@@ -13,6 +13,8 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
+from ._draws import integers_below
+
 __all__ = ["N_ACTIONS", "TreeTable", "fit_tree_table"]
 
 N_ACTIONS = 8
@@ -57,14 +59,17 @@ def _grow_tree(
     top = 1
     n_leaves = 0
     tests = np.empty(n_tests, dtype=np.int64)
+    region = np.empty((n_states, n_actions), dtype=np.bool_)  # the node popped, copied
+    by_state = np.empty((n_states, 3))  # the node's samples per state: count, Σ y, Σ y²
+    by_action = np.empty((n_actions, 3))
     while top > 0:
         top -= 1
-        region = regions[top].copy()
+        region[...] = regions[top]
         n = 0.0
         t = 0.0
         q = 0.0
-        by_state = np.zeros((n_states, 3))
-        by_action = np.zeros((n_actions, 3))
+        by_state[...] = 0.0
+        by_action[...] = 0.0
         for s in range(n_states):
             for a in range(n_actions):
                 if region[s, a]:
@@ -94,7 +99,7 @@ def _grow_tree(
             n_try = min(k, max(1, math.ceil(fraction * k)))
             sse = q - t * t / n
             for i in range(n_try):  # partial Fisher–Yates: n_try distinct tests
-                j = i + rng.integers(0, k - i)
+                j = i + integers_below(rng, k - i)
                 tests[i], tests[j] = tests[j], tests[i]
                 v = tests[i]
                 c_in = 0.0

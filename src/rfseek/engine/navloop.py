@@ -35,6 +35,7 @@ from rfseek.agents._compiled_bayes import (
     saturation_holds,
     ufunc_loops,
 )
+from rfseek.agents._draws import integers_below
 from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
 from rfseek.agents.gradient import GradientAgent
 from rfseek.agents.texplore import TexploreAgent
@@ -146,10 +147,14 @@ def run_texplore_episode(
     """
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
-    x_exp = np.zeros((memory, 2), dtype=np.int64)
-    r_exp = np.zeros(memory)
-    ds_exp = np.zeros(memory, dtype=np.int64)
-    member = np.zeros((memory, n_trees), dtype=np.bool_)
+    # The last ``memory`` experiences, oldest first, are rows start .. start + n_exp − 1 of
+    # buffers twice as long: forgetting moves start, and the window is copied back to row 0
+    # only when it reaches the end (once per ``memory`` epochs, not a shift every epoch).
+    x_exp = np.zeros((2 * memory, 2), dtype=np.int64)
+    r_exp = np.zeros(2 * memory)
+    ds_exp = np.zeros(2 * memory, dtype=np.int64)
+    member = np.zeros((2 * memory, n_trees), dtype=np.bool_)
+    start = 0
     n_exp = 0
     reward_model = np.zeros((n_states, N_ACTIONS))
     next_cdf = np.zeros((n_states, N_ACTIONS, n_states))
@@ -170,26 +175,31 @@ def run_texplore_episode(
         s_next = 0 if n_states == 1 else s
         if epochs > 0:  # TexploreNavigator.observe
             if n_exp == memory:  # forget the oldest experience
-                for i in range(memory - 1):
-                    x_exp[i, 0] = x_exp[i + 1, 0]
-                    x_exp[i, 1] = x_exp[i + 1, 1]
-                    r_exp[i] = r_exp[i + 1]
-                    ds_exp[i] = ds_exp[i + 1]
-                    member[i] = member[i + 1]
+                start += 1
                 n_exp -= 1
-            x_exp[n_exp, 0] = s_model
-            x_exp[n_exp, 1] = a
-            r_exp[n_exp] = reward
-            ds_exp[n_exp] = s_next - s_model
+            if start + n_exp == 2 * memory:  # the window to the front
+                for i in range(n_exp):
+                    x_exp[i, 0] = x_exp[start + i, 0]
+                    x_exp[i, 1] = x_exp[start + i, 1]
+                    r_exp[i] = r_exp[start + i]
+                    ds_exp[i] = ds_exp[start + i]
+                    for j in range(n_trees):
+                        member[i, j] = member[start + i, j]
+                start = 0
+            row = start + n_exp
+            x_exp[row, 0] = s_model
+            x_exp[row, 1] = a
+            r_exp[row] = reward
+            ds_exp[row] = s_next - s_model
             for j in range(n_trees):
-                member[n_exp, j] = rng.random() < sample_prob
+                member[row, j] = rng.random() < sample_prob
             n_exp += 1
             since_fit += 1
             if since_fit >= refit_every:
                 since_fit = 0
                 texplore_fit(
-                    x_exp, r_exp, ds_exp, member, n_exp, n_states, min_leaf, split_fraction,
-                    rng, reward_model, next_cdf,
+                    x_exp[start:], r_exp[start:], ds_exp[start:], member[start:], n_exp,
+                    n_states, min_leaf, split_fraction, rng, reward_model, next_cdf,
                 )  # fmt: skip
         s_model = s_next
         epochs += 1
@@ -210,7 +220,7 @@ def run_texplore_episode(
         for k in range(N_ACTIONS):
             if q[k] >= top:
                 n_best += 1
-        pick = 0 if n_best == 1 else int(rng.integers(0, n_best))
+        pick = integers_below(rng, n_best)  # none drawn for one best
         for k in range(N_ACTIONS):
             if q[k] >= top:
                 if pick == 0:
