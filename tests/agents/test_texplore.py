@@ -10,7 +10,12 @@ import pytest
 from rfseek.agents import TexploreAgent, make_agent
 from rfseek.agents.base import EpochResult
 from rfseek.agents.texplore import fit_tree_table, uct_plan
-from rfseek.agents.texplore_plan import MAX_TABLE_ROLLOUTS, ucb_table, uct_plan_with
+from rfseek.agents.texplore_plan import (
+    MAX_TABLE_ROLLOUTS,
+    ucb_table,
+    uct_plan_reference,
+    uct_plan_with,
+)
 from rfseek.engine import EpisodeSpec
 from rfseek.errors import ConfigError
 from rfseek.world import builtin_map
@@ -97,6 +102,37 @@ def test_uct_plan_with_its_table_equals_the_bonus_computed(
         np.testing.assert_array_equal(tabled, computed)
         assert r_table.random() == r_plain.random()  # the same draws, as many
         np.testing.assert_array_equal(uct_plan(*args, np.random.default_rng(trial)), tabled)
+
+
+@pytest.mark.parametrize("n_states", [1, 2, 10])
+def test_uct_plan_with_is_the_reference_planner_bit_for_bit(n_states: int) -> None:
+    # The fast planner (one state: its first A rollouts by their untried lists, the rest
+    # along diagonals; more states: flat integer counts) against the loop as first written:
+    # the same values, bit for bit, and the same draws, on models with ties, a zero model
+    # (the stay model), fewer rollouts than actions, depth 1, and an untabled bonus.
+    rng = np.random.default_rng(21)
+    for trial in range(24):
+        kind = trial % 4
+        reward = rng.normal(size=(n_states, 8))
+        if kind == 1:
+            reward = np.round(reward)  # ties between actions
+        elif kind == 2:
+            reward = np.zeros((n_states, 8))
+        nxt = rng.random((n_states, 8, n_states))
+        cdf = np.cumsum(nxt / nxt.sum(axis=2, keepdims=True), axis=2)
+        cdf[..., -1] = 1.0
+        n_rollouts = int(rng.choice([3, 8, 9, 100, 250]))
+        depth = int(rng.choice([1, 2, 10]))
+        bound = float(rng.choice([1e-9, 0.5, 4.0]))
+        lam, gamma = float(rng.choice([0.0, 0.05, 1.0])), float(rng.choice([0.9, 0.99]))
+        s0 = int(rng.integers(0, n_states))
+        args = (reward, cdf, s0, n_rollouts, depth, gamma, bound, lam)
+        for bonus in (ucb_table(n_rollouts), np.empty(0)):
+            r_fast, r_ref = np.random.default_rng(trial), np.random.default_rng(trial)
+            fast = uct_plan_with(*args, r_fast, bonus)
+            ref = uct_plan_reference(*args, r_ref, bonus)
+            assert fast.tobytes() == ref.tobytes(), (trial, kind, n_rollouts, depth)
+            assert r_fast.random() == r_ref.random()  # the same draws, as many
 
 
 def _result(state: int, heading: int, reward_db: float, first: bool = False) -> EpochResult:

@@ -22,4 +22,4 @@ def integers_below(rng: np.random.Generator, n: int) -> int:
     """``rng.integers(0, n)`` for 1 <= n < 2**32: n == 1 draws nothing and gives 0."""
     if n == 1:
         return 0
-    return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))
+    return int(np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1)))

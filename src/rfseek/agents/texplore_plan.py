@@ -91,25 +91,21 @@ def uct_plan_with(
     n_nodes = max_depth * n_states  # node (d, s) at d·S + s; its action a at node·A + a
     q = np.zeros(n_nodes * n_actions)
     visits = np.zeros(n_nodes * n_actions, dtype=np.int64)
-    node_visits = np.zeros(n_nodes, dtype=np.int64)
     scale = 2.0 * reward_bound
     tabled = bonus.shape[0] == (n_rollouts + 1) * (n_rollouts + 1)
-    one_state = n_states == 1 and tabled and math.isfinite(scale)
-    if one_state:
-        for a in range(n_actions):
-            one_state = one_state and math.isfinite(reward[0, a])
-    if not one_state:
-        _rollouts(
-            reward, next_cdf, s0, 0, n_rollouts, max_depth, gamma, lam, rng, scale, bonus,
-            tabled, q, visits, node_visits,
-        )  # fmt: skip
-        first = n_rollouts
-    else:
+    finite = math.isfinite(scale) and math.isfinite(gamma) and math.isfinite(lam)
+    for a in range(n_actions):
+        finite = finite and math.isfinite(reward[s0, a])
+    if n_states == 1 and tabled and finite:
         first = min(n_actions, n_rollouts)
         _one_state_first_rollouts(reward, first, max_depth, gamma, lam, rng, q, visits)
-    if first < n_rollouts:
-        _one_state_rollouts(reward, first, n_rollouts, max_depth, gamma, scale, lam, rng,
-                            bonus, q, visits)  # fmt: skip
+        if first < n_rollouts:
+            _one_state_rollouts(reward, first, n_rollouts, max_depth, gamma, scale, lam, rng,
+                                bonus, q, visits)  # fmt: skip
+    else:
+        node_visits = np.zeros(n_nodes, dtype=np.int64)
+        _rollouts(reward, next_cdf, s0, n_rollouts, max_depth, gamma, lam, rng, scale, bonus,
+                  tabled, q, visits, node_visits)  # fmt: skip
     out = np.empty(n_actions)
     for a in range(n_actions):
         out[a] = q[s0 * n_actions + a]
@@ -121,8 +117,7 @@ def _rollouts(
     reward: npt.NDArray[np.float64],
     next_cdf: npt.NDArray[np.float64],
     s0: int,
-    begin: int,
-    end: int,
+    n_rollouts: int,
     max_depth: int,
     gamma: float,
     lam: float,
@@ -134,17 +129,18 @@ def _rollouts(
     visits: npt.NDArray[np.int64],
     node_visits: npt.NDArray[np.int64],
 ) -> None:
-    """Rollouts ``begin`` .. ``end`` − 1 of ``uct_plan_reference``, one after the other, on
-    the flat value ``q`` and count arrays (the same operations on the same values)."""
+    """The ``n_rollouts`` rollouts of ``uct_plan_reference``, one after the other, on the
+    flat value ``q`` and count arrays, ``scale`` = 2·R_b (the same operations on the same
+    values)."""
     n_states, n_actions = reward.shape
-    s_u, a_u, size_u = np.uint64(n_states), np.uint64(n_actions), np.uint64(end + 1)
+    s_u, a_u, size_u = np.uint64(n_states), np.uint64(n_actions), np.uint64(n_rollouts + 1)
     counts = visits.view(np.uint64)  # unsigned indices: no negative-index fix-ups
     node_counts = node_visits.view(np.uint64)
     path_node = np.empty(max_depth, dtype=np.uint64)
     path_i = np.empty(max_depth, dtype=np.uint64)
     path_r = np.empty(max_depth)
     mix = 1.0 - lam
-    for _ in range(begin, end):
+    for _ in range(n_rollouts):
         s = np.uint64(s0)
         for d in range(max_depth):
             node = np.uint64(d) * s_u + s
@@ -243,7 +239,7 @@ def _one_state_first_rollouts(
             chosen[d] = row[pick]
             for j in range(pick, n_left - 1):
                 row[j] = row[j + 1]
-            rng.random()  # the transition's uniform (one state)
+            rng.random()  # the transition's uniform, not needed
         ret = 0.0
         for d in range(max_depth - 1, -1, -1):
             if d < max_depth - 1:
@@ -295,7 +291,6 @@ def _one_state_rollouts(
     size_u = np.uint64(size)
     counts = visits.view(np.uint64)
     rewards = reward[0]
-    pass
     for diagonal in range(n_steps + last):
         for k in range(max(0, diagonal - last), min(n_steps - 1, diagonal) + 1):
             d = last - (diagonal - k)
@@ -309,7 +304,7 @@ def _one_state_rollouts(
                 if u > best_u:
                     best_u = u
                     chosen = np.uint64(a)
-            rng.random()
+            rng.random()  # the transition's uniform, not needed
             if d == last:
                 ret = rewards[chosen] + gamma * 0.0
             else:
