@@ -311,3 +311,66 @@ def test_heading_free_matches_heading_moves(stop_rule: bool) -> None:
         )
         got = [heading_free(walls, plan.cell_m, x, y, step_m, stop_rule, 0.05, a) for a in range(8)]
         assert got == feasible.tolist()
+
+
+def test_bayes_loop_computes_missing_fields_as_scipy_and_caches_them() -> None:
+    from scipy.sparse import csgraph
+
+    from rfseek.world import distance
+
+    spec = EpisodeSpec(agent=make_agent("bayes-ptx"), **CELLS["toy-stop-radius"])
+    runner = compiled_runner(spec)
+    assert runner is not None
+    plan = spec.navigator_view.grid
+    cache = distance._GEODESIC_FIELDS
+    saved = dict(cache._items)
+    cache._items.clear()
+    cache.nbytes = 0
+    try:
+        rng = episode_rng(5, 0)
+        table, site = spec.draw_channel(rng)
+        runner(spec.kernel_params(), table, site, rng)
+        fields = {key[1]: value for key, value in cache._items.items() if key[0] == plan}
+        assert len(fields) >= 2  # the first target's field and at least one more
+        graph = distance.free_cell_graph(plan)
+        for target, field in fields.items():
+            assert not field.flags.writeable
+            ref = csgraph.dijkstra(graph, directed=False, indices=target)
+            assert np.array_equal(field.view(np.int64), ref.view(np.int64))
+    finally:
+        cache._items.clear()
+        cache._items.update(saved)
+        cache.nbytes = sum(v.nbytes for v in saved.values())
+
+
+def test_leg_caches_outlive_a_batch_and_keep_within_their_bound() -> None:
+    from rfseek.engine.navloop import LegCaches, leg_cache
+
+    one = sum(a.nbytes for a in leg_cache(100))
+    pool = LegCaches(max_bytes=2 * one)
+    a = pool.take(1, 100)
+    b = pool.take(1, 100)  # none idle: a second, fresh cache
+    assert a[0] is not b[0]
+    pool.give(1, a)
+    pool.give(1, b)
+    assert pool.take(1, 100)[0] is b[0]  # an idle cache of the key is handed out again
+    pool.give(1, b)
+    pool.give(2, leg_cache(100))  # over the bound: key 1's oldest idle cache goes
+    assert pool.nbytes == 2 * one
+    assert pool.take(1, 100)[0] is b[0]
+    assert pool.take(1, 100)[0] is not a[0]  # a was dropped: fresh
+
+
+def test_bayes_batch_after_another_reads_their_legs_and_matches_python_loop() -> None:
+    """A second batch of a cell starts with the legs of the first (the pool), same results."""
+    spec = EpisodeSpec(agent=make_agent("bayes"), **CELLS["toy-stop-radius"])
+    params = spec.kernel_params()
+    first = run_batch(spec, 3, seed=12, workers=1)
+    again = run_batch(spec, 3, seed=12, workers=1)  # every leg now in a cache
+    for i in range(3):
+        rng = episode_rng(12, i)
+        table, site = spec.draw_channel(rng)
+        python = run_python_episode(spec, spec.agent, params, table, site, rng)[0]
+        for result in (first, again):
+            assert result.time_s[i] == python.time_s and result.epochs[i] == python.epochs
+            assert result.final_distance_m[i] == python.final_distance_m

@@ -14,6 +14,7 @@ subclasses, ``bayes-robust``, the map-free variants: they stay on ``pyloop``).
 
 from __future__ import annotations
 
+import collections
 import math
 import threading
 from collections.abc import Callable
@@ -42,7 +43,7 @@ from rfseek.agents.texplore_plan import ucb_table, uct_plan_with
 from rfseek.agents.texplore_trees import N_ACTIONS
 from rfseek.agents.view import NavigatorView
 from rfseek.radio.site import Site
-from rfseek.world.distance import geodesic_field
+from rfseek.world.distance import cached_field, free_cells, grid_dijkstra, store_field
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 
 from .kernel import EpisodeParams, episode_scratch, first_step, step
@@ -229,16 +230,27 @@ def run_texplore_episode(
 # -- bayes -------------------------------------------------------------------------------
 
 # What the compiled Bayesian loop asks Python for (under the GIL, in an objmode block): the
-# geodesic field to a target cell, and the fade statistics' weight and bias for an n_eff.
+# cached geodesic field to a target cell (the loop computes a missing one itself, without the
+# GIL, and hands it to the cache), and the fade statistics' weight and bias for an n_eff.
 # Keyed by an integer the runner passes in; one entry per (navigator record, view).
 _BAYES_HELPERS: dict[int, BayesNavigator] = {}
 _BAYES_KEYS: dict[tuple[BayesAgent, NavigatorView], int] = {}
+_NO_FIELD = np.empty(0)
+_NO_FIELD.setflags(write=False)
 
 
 def _bayes_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
-    """``geodesic_field`` of the navigator's plan to ``goal_cell`` (cached, read-only)."""
-    nav = _BAYES_HELPERS[key]
-    return geodesic_field(nav.plan, goal_cell)
+    """The cached ``geodesic_field`` of the navigator's plan to ``goal_cell`` (read-only),
+    or an empty array if it is not cached."""
+    field = cached_field(_BAYES_HELPERS[key].plan, goal_cell)
+    return _NO_FIELD if field is None else field
+
+
+def _bayes_store_field(
+    key: int, goal_cell: int, field: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Cache ``field`` as the navigator plan's field to ``goal_cell``; it, read-only."""
+    return store_field(_BAYES_HELPERS[key].plan, goal_cell, field)
 
 
 def _bayes_weight(key: int, n_eff: float) -> npt.NDArray[np.float64]:
@@ -254,9 +266,23 @@ _READONLY_FIELD = nb.types.Array(nb.types.float64, 1, "C", readonly=True)
 
 # Without nogil: the objmode block takes the GIL itself; these run inside the nogil loop.
 @nb.njit(cache=True)
-def _fetch_field(key: int, goal_cell: int) -> npt.NDArray[np.float64]:
+def _fetch_field(
+    key: int,
+    goal_cell: int,
+    free: npt.NDArray[np.bool_],
+    nx: int,
+    edge_m: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """``geodesic_field`` to ``goal_cell``: from the process's cache (under the GIL), or
+    computed here (``grid_dijkstra``, without it) and then cached."""
     with nb.objmode(field=_READONLY_FIELD):
         field = _bayes_field(key, goal_cell)
+    if field.shape[0] > 0:
+        return field
+    fresh = np.empty(free.shape[0])
+    grid_dijkstra(free, nx, edge_m, goal_cell, fresh)
+    with nb.objmode(field=_READONLY_FIELD):
+        field = _bayes_store_field(key, goal_cell, fresh)
     return field
 
 
@@ -279,10 +305,12 @@ def _block_at(
 
 # The window's mean path loss per hypothesis is a function of the leg alone (start, heading,
 # metres flown): legs recur across the episodes of a cell (the same start and floor plan),
-# so a runner keeps, per thread, the values of the first legs it meets, and a recurring leg
-# reads them back instead of K·m log10 (the same bits: nothing else changes).
-LEG_CACHE_BYTES = 48 * 2**20  # [B] per thread of a bayes runner
+# so a leg cache keeps the values of the first legs it meets, and a recurring leg reads them
+# back instead of K·m log10 (the same bits: nothing else changes). The caches outlive a
+# batch (``LegCaches``): a cell runs in many batches, and its legs recur across all of them.
+LEG_CACHE_BYTES = 48 * 2**20  # [B] one leg cache (one per thread that runs an episode)
 LEG_CACHE_MAX_SLOTS = 8192
+LEG_POOL_BYTES = 192 * 2**20  # [B] the idle leg caches one process keeps between episodes
 
 
 def leg_cache(n_hypotheses: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
@@ -294,6 +322,54 @@ def leg_cache(n_hypotheses: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.
     table = np.full(2 * slots + 1, -1, dtype=np.int64)
     table[-1] = 0
     return np.zeros((slots, 4), dtype=np.int64), table, np.empty((slots, n_hypotheses))
+
+
+LegCache = tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]
+
+
+class LegCaches:
+    """The leg caches of the ``bayes`` runners, kept across batches (thread-safe): an episode
+    takes an idle cache of its runner's key (a fresh one if none is idle) and gives it back
+    when it ends, so a cell's batches, and the threads of each, share what earlier episodes
+    computed. A cache's values are the bits the episode would compute, so which cache an
+    episode gets (thread timing) changes nothing. Idle caches beyond ``max_bytes`` are
+    dropped, those of the least recently used keys first."""
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+        self.nbytes = 0  # of the idle caches
+        self._idle: collections.OrderedDict[int, list[LegCache]] = collections.OrderedDict()
+        self._lock = threading.Lock()
+
+    def take(self, key: int, n_hypotheses: int) -> LegCache:
+        """An idle cache of ``key`` (values for ``n_hypotheses``), or a fresh one."""
+        with self._lock:
+            idle = self._idle.get(key)
+            if idle:
+                legs = idle.pop()
+                self.nbytes -= _leg_cache_bytes(legs)
+                return legs
+        return leg_cache(n_hypotheses)
+
+    def give(self, key: int, legs: LegCache) -> None:
+        """Hand ``legs`` back as an idle cache of ``key``."""
+        with self._lock:
+            self._idle.setdefault(key, []).append(legs)
+            self._idle.move_to_end(key)
+            self.nbytes += _leg_cache_bytes(legs)
+            while self.nbytes > self.max_bytes and self._idle:
+                oldest = next(iter(self._idle))
+                caches = self._idle[oldest]
+                self.nbytes -= _leg_cache_bytes(caches.pop(0))
+                if not caches:
+                    del self._idle[oldest]
+
+
+def _leg_cache_bytes(legs: LegCache) -> int:
+    return sum(int(a.nbytes) for a in legs)
+
+
+_LEG_CACHES = LegCaches(LEG_POOL_BYTES)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -355,9 +431,12 @@ def run_bayes_episode(
     leg_keys: npt.NDArray[np.int64],
     leg_table: npt.NDArray[np.int64],
     leg_values: npt.NDArray[np.float64],
+    free: npt.NDArray[np.bool_],
+    edge_m: npt.NDArray[np.float64],
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
-    as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled."""
+    as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled; ``free``
+    and ``edge_m``: the navigator plan's ``free_cells``, for the fields it computes."""
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     step_m = p.speed_mps * p.window_s
@@ -377,7 +456,7 @@ def run_bayes_episode(
     last_n_eff = math.nan
     weight, bias = 0.0, 0.0
     goal = cell_index[0]  # a first field, so that the variable has its type
-    field = _fetch_field(key, goal)
+    field = _fetch_field(key, goal, free, nx, edge_m)
     feasible = np.zeros(8, dtype=np.bool_)
     ex = np.empty(8)
     ey = np.empty(8)
@@ -433,7 +512,7 @@ def run_bayes_episode(
         )  # fmt: skip
         target = cell_index[best]
         if target != goal:
-            field = _fetch_field(key, target)
+            field = _fetch_field(key, target, free, nx, edge_m)
             goal = target
         feasible_moves(
             p.walls, cell_m, x_nav, y_nav, step_m, p.stop_rule, p.stop_margin_m, feasible, ex, ey
@@ -520,21 +599,22 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     spatial = view.channel.fading.domain == "spatial"
     lo, hi = (float(v) for v in agent.p_tx_range_dbm)
     saturate = saturation_holds()
-    caches = threading.local()  # one leg cache per thread, for this runner's batch
+    free, edge_m = free_cells(nav.plan)
 
     def run(
         p: EpisodeParams, table: npt.NDArray[np.float64], site: Site | None,
         rng: np.random.Generator,
     ) -> tuple[float, bool, int, float, int, float, float]:  # fmt: skip
-        legs = getattr(caches, "legs", None)
-        if legs is None:
-            legs = caches.legs = leg_cache(hx.shape[0])
-        return run_bayes_episode(
-            p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
-            grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
-            bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi,
-            float(agent.revisit_penalty), saturate, *legs,
-        )  # fmt: skip
+        legs = _LEG_CACHES.take(key, hx.shape[0])
+        try:
+            return run_bayes_episode(
+                p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
+                grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
+                bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi,
+                float(agent.revisit_penalty), saturate, *legs, free, edge_m,
+            )  # fmt: skip
+        finally:
+            _LEG_CACHES.give(key, legs)
 
     return run
 

@@ -19,7 +19,6 @@ import numba
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
-from scipy.sparse import csgraph
 
 from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment_blocked
 
@@ -27,12 +26,16 @@ __all__ = [
     "GEODESIC_CACHE_BYTES",
     "MIN_STEP_M",
     "WallsGrid",
+    "cached_field",
     "feasible_moves",
     "field_at",
     "free_cell_graph",
+    "free_cells",
     "geodesic_field",
+    "grid_dijkstra",
     "heading_flight",
     "heading_moves",
+    "store_field",
 ]
 
 MIN_STEP_M = 1e-6  # [m] a stop-rule move shorter than this counts as not moving
@@ -125,18 +128,130 @@ _GEODESIC_FIELDS = _FieldCache(GEODESIC_CACHE_BYTES)
 
 
 def geodesic_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64]:
-    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell``.
+    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell``
+    (``free_cell_graph``'s distances, bit for bit: ``grid_dijkstra``).
 
     Cached, least recently used first out, at most ``GEODESIC_CACHE_BYTES`` per process.
     """
-    key = (plan, int(target_cell))
-    dist = _GEODESIC_FIELDS.get(key)
+    dist = cached_field(plan, target_cell)
     if dist is None:
-        graph = free_cell_graph(plan)
-        dist = np.asarray(csgraph.dijkstra(graph, directed=False, indices=target_cell))
-        dist.setflags(write=False)
-        _GEODESIC_FIELDS.put(key, dist)
+        free, edge_m = free_cells(plan)
+        dist = np.empty(free.shape[0])
+        grid_dijkstra(free, plan.walls.shape[1], edge_m, int(target_cell), dist)
+        dist = store_field(plan, target_cell, dist)
     return dist
+
+
+def cached_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64] | None:
+    """The cached ``geodesic_field`` of ``plan`` to ``target_cell``, or None."""
+    return _GEODESIC_FIELDS.get((plan, int(target_cell)))
+
+
+def store_field(
+    plan: WallsGrid, target_cell: int, dist: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Make ``dist`` read-only and cache it as ``plan``'s field to ``target_cell``."""
+    dist.setflags(write=False)
+    _GEODESIC_FIELDS.put((plan, int(target_cell)), dist)
+    return dist
+
+
+@functools.lru_cache(maxsize=16)
+def free_cells(plan: WallsGrid) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+    """(ny·nx,) free flags of ``plan``'s cells and the (2,) [orthogonal, diagonal] edge
+    lengths [m] of ``free_cell_graph`` (the same products), for ``grid_dijkstra``."""
+    free = np.ascontiguousarray(~np.asarray(plan.walls, dtype=np.bool_)).reshape(-1)
+    free.setflags(write=False)
+    cell_m = plan.cell_m
+    edge_m = np.array([cell_m * math.hypot(0, 1), cell_m * math.hypot(1, 1)])
+    edge_m.setflags(write=False)
+    return free, edge_m
+
+
+@numba.njit(cache=True, nogil=True)
+def grid_dijkstra(
+    free: npt.NDArray[np.bool_],
+    nx: int,
+    edge_m: npt.NDArray[np.float64],
+    target: int,
+    dist: npt.NDArray[np.float64],
+) -> None:
+    """Dijkstra's distances [m] to flat cell ``target`` on the 8-connected free-cell grid
+    (row length ``nx``; a diagonal step needs both side cells free) into ``dist`` (ny·nx,);
+    +inf where unreachable. The very values of SciPy's ``csgraph.dijkstra`` on
+    ``free_cell_graph``: both settle dist[v] = min over neighbours u of dist[u] + w(u, v),
+    each sum rounded once, and with positive edge lengths that fixed point is unique (the
+    order of relaxations and of ties does not change it; ``tests/world/test_distance.py``
+    checks it on every cell). An indexed binary heap keyed by tentative distance."""
+    n = free.shape[0]
+    ny = n // nx
+    for i in range(n):
+        dist[i] = np.inf
+    heap = np.empty(n, dtype=np.int64)  # cells, a min-heap on dist
+    where = np.full(n, -1, dtype=np.int64)  # a cell's place in the heap; -2 settled
+    dist[target] = 0.0
+    heap[0] = target
+    where[target] = 0
+    size = 1
+    w_orth, w_diag = edge_m[0], edge_m[1]
+    while size > 0:
+        u = heap[0]
+        where[u] = -2
+        size -= 1
+        if size > 0:  # the last cell to the root, sifted down
+            c = heap[size]
+            dc = dist[c]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                if child + 1 < size and dist[heap[child + 1]] < dist[heap[child]]:
+                    child += 1
+                if dist[heap[child]] < dc:
+                    heap[i] = heap[child]
+                    where[heap[i]] = i
+                    i = child
+                else:
+                    break
+            heap[i] = c
+            where[c] = i
+        if not free[u]:  # a wall cell has no edges (only a wall target is settled)
+            continue
+        uy, ux = u // nx, u % nx
+        du = dist[u]
+        for dy in range(-1, 2):
+            vy = uy + dy
+            if vy < 0 or vy >= ny:
+                continue
+            for dx in range(-1, 2):
+                vx = ux + dx
+                if (dx == 0 and dy == 0) or vx < 0 or vx >= nx:
+                    continue
+                v = vy * nx + vx
+                if not free[v] or where[v] == -2:
+                    continue
+                if dx != 0 and dy != 0:  # no corner cutting
+                    if not (free[uy * nx + vx] and free[vy * nx + ux]):
+                        continue
+                    alt = du + w_diag
+                else:
+                    alt = du + w_orth
+                if alt < dist[v]:
+                    dist[v] = alt
+                    i = where[v]
+                    if i < 0:  # a new cell at the bottom
+                        i = size
+                        size += 1
+                    while i > 0:  # sifted up
+                        parent = (i - 1) // 2
+                        if dist[heap[parent]] <= alt:
+                            break
+                        heap[i] = heap[parent]
+                        where[heap[i]] = i
+                        i = parent
+                    heap[i] = v
+                    where[v] = i
 
 
 _NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
