@@ -79,6 +79,25 @@ def test_bench_navigator_two_threads(benchmark, name: str) -> None:  # type: ign
     )
 
 
+def _forget_caches(fields: bool) -> None:
+    """Empty the compiled ``bayes`` loop's leg caches (they outlive a batch) and, with
+    ``fields``, the process's geodesic fields: what a fresh process starts with. Tolerant
+    of older code (the bench runs on a worktree of an earlier commit for the before)."""
+    from rfseek.engine import navloop
+    from rfseek.world import distance
+
+    pool = getattr(navloop, "_LEG_CACHES", None)
+    if pool is not None:
+        with pool._lock:
+            pool._idle.clear()
+            pool.nbytes = 0
+    if fields:
+        cache = distance._GEODESIC_FIELDS
+        with cache._lock:
+            cache._items.clear()
+            cache.nbytes = 0
+
+
 def main(argv: list[str]) -> None:
     """Old against new on the same episodes, alternated, CPU time (for a busy machine), then
     1 against 2 threads (wall time, the fastest of three alternated runs each).
@@ -91,8 +110,9 @@ def main(argv: list[str]) -> None:
         old_s = new_s = 0.0
         epochs = 0
         for _ in range(2):
-            runner = compiled_runner(spec)  # a fresh one per round, as each batch makes its
-            assert runner is not None  # own (bayes: its leg cache starts empty)
+            _forget_caches(fields=False)  # bayes: its leg caches start empty each round
+            runner = compiled_runner(spec)
+            assert runner is not None
             for i in range(n):
                 rng = episode_rng(1, i)
                 table, site = spec.draw_channel(rng)
@@ -120,19 +140,41 @@ def main(argv: list[str]) -> None:
 
 
 def main_cell(argv: list[str]) -> None:
-    """CPU time of one compiled batch of N episodes (seed 1), after a 2-episode warm-up: a
-    cell's batch, where ``bayes``' leg cache meets the legs that recur across its episodes.
-    ``python benchmarks/test_bench_navigators.py cell 40 bayes bayes-ptx``"""
+    """CPU time of one compiled batch of N episodes (seed 1) from a cold start (compiled on
+    2 episodes of seed 2, then no cached field or leg): a cell's first batch, where the
+    fields and ``bayes``' leg caches meet what recurs across its episodes. With
+    ``--python``, the Python loop on the same episodes from a cold start too, and the ratio.
+    ``python benchmarks/test_bench_navigators.py cell 40 --python bayes bayes-ptx``"""
+    python = "--python" in argv
+    argv = [a for a in argv if a != "--python"]
     n = int(argv[0])
     for name in argv[1:] or NAVIGATORS:
         spec = EpisodeSpec(plan=PLAN, agent=make_agent(name))
-        run_batch(spec, 2, seed=1, workers=1)
+        run_batch(spec, 2, seed=2, workers=1)
+        _forget_caches(fields=True)
         t0 = time.process_time()
         result = run_batch(spec, n, seed=1, workers=1)
         cpu_s = time.process_time() - t0
         epochs = int(result.epochs.sum())
-        print(f"{name}: {n} episodes, {epochs} epochs, {cpu_s:.2f} s CPU, "
-              f"{epochs / cpu_s:.3g} epochs/s", flush=True)  # fmt: skip
+        line = (f"{name}: {n} episodes, {epochs} epochs, compiled {cpu_s:.2f} s CPU, "
+                f"{epochs / cpu_s:.3g} epochs/s")  # fmt: skip
+        if python:
+            _forget_caches(fields=True)
+            old_s = _python_cpu_s(spec, n)
+            line += (f"; Python loop {old_s:.2f} s CPU, {epochs / old_s:.3g} epochs/s: "
+                     f"{old_s / cpu_s:.2f}x")  # fmt: skip
+        print(line, flush=True)
+
+
+def _python_cpu_s(spec: EpisodeSpec, episodes: int) -> float:
+    """CPU time of the Python loop on episodes 0..episodes − 1 of seed 1."""
+    params = spec.kernel_params()
+    t0 = time.process_time()
+    for i in range(episodes):
+        rng = episode_rng(1, i)
+        table, site = spec.draw_channel(rng)
+        run_python_episode(spec, spec.agent, params, table, site, rng)
+    return time.process_time() - t0
 
 
 if __name__ == "__main__":

@@ -262,20 +262,60 @@ def test_map_hypothesis_is_the_argmax_of_the_log_posterior(estimate_p_tx: bool) 
     states = ((0.0, 1.0, 1.0), (0.02, 5.0, 1.0), (3.0, 40.0, 50.0), (40.0, 400.0, 5000.0),
               (400.0, 10.0, 1e5), (5.0, 3.0, 1e-3))  # (S0, spread of S1/S0, misfit)  # fmt: skip
     for s0, spread, fit in states:
-        for _ in range(5):
+        for rep in range(6):
             s1 = s0 * rng.normal(0.0, spread, n_h)
             s2 = s1 * s1 / max(s0, 1e-9) + rng.exponential(fit, n_h)
             s2[rng.integers(0, n_h, 3)] = s1[:3] ** 2 / max(s0, 1e-9)  # near-ties at the top
-            full, fast = np.empty(n_h), np.empty(n_h)
-            args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+            prior = log_prior.copy()
+            if rep % 2:  # a twin of the best: no unique maximum, the normalised evaluation
+                full = np.empty(n_h)
+                log_posterior(loops, s0, s1, s2, prior, estimate_p_tx, 3.0, -20.0, 20.0, work,
+                              full, True)  # fmt: skip
+                top, twin = int(np.argmax(full)), int(rng.integers(0, n_h))
+                s1[twin], s2[twin], prior[twin] = s1[top], s2[top], prior[top]
+            full, fast = np.empty(n_h), np.full(n_h, np.nan)
+            args = (loops, s0, s1, s2, prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
             log_posterior(*args, full, True)
             best = map_hypothesis(*args, fast, True)
             assert best == int(np.argmax(full))
+            if not estimate_p_tx or s0 == 0.0 or np.isnan(fast).all():
+                continue  # the unique maximum by a margin: no normaliser computed
             kept = np.isfinite(fast)
             np.testing.assert_array_equal(fast[kept], full[kept])
             assert (full[~kept] < full.max() - 746.0).all()
             pruned += int((~kept).sum())
     assert pruned > 0 or not estimate_p_tx  # the cut was taken
+
+
+@pytest.mark.parametrize("estimate_p_tx", [False, True])
+def test_map_hypothesis_resolves_ties_and_near_ties_as_argmax(estimate_p_tx: bool) -> None:
+    """Equal priors (the grid's equal blocks) and equal or almost equal statistics: the
+    first of the tied maxima, as ``np.argmax`` of the normalised log posterior gives."""
+    rng = np.random.default_rng(8)
+    loops = ufunc_loops()
+    n_h = 500
+    log_prior = np.log(np.full(n_h, 1.0 / n_h))
+    log_prior[::7] = np.log(0.5 / n_h)
+    work = np.empty(6 * n_h)
+    unique = tied = 0
+    for s0 in (0.0, 0.3, 4.0, 60.0):
+        for nudge in (0.0, 1e-14, 1e-11, 1e-6, 1e-2, 3.0):
+            s1 = s0 * rng.normal(0.0, 4.0, n_h)
+            s2 = s1 * s1 / max(s0, 1e-9) + rng.exponential(20.0, n_h)
+            lead = int(rng.integers(0, n_h))
+            s2[lead] = s1[lead] ** 2 / max(s0, 1e-9)  # a clear leader...
+            twin = int(rng.integers(0, n_h))
+            s1[twin], s2[twin] = s1[lead], s2[lead] * (1.0 + nudge) + nudge  # ...and a twin
+            log_prior[twin] = log_prior[lead]
+            full, out = np.empty(n_h), np.empty(n_h)
+            args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+            log_posterior(*args, full, True)
+            best = map_hypothesis(*args, out, True)
+            assert best == int(np.argmax(full)), (s0, nudge)
+            tops = int((full == full.max()).sum())
+            unique += tops == 1
+            tied += tops > 1
+    assert unique > 0 and tied > 0
 
 
 def test_compiled_runner_covers_every_parameter_of_texplore() -> None:

@@ -598,6 +598,81 @@ def field_at(
 
 
 PRUNE_BELOW_NATS = 748.0  # a hypothesis this far below the best's log posterior: exp is +0
+# The maximum of the unnormalised log posterior L this far (relative, times 1 + |L|) above
+# every other hypothesis' is the normalised one's too, whatever the normaliser rounds to.
+UNIQUE_MARGIN_REL = 1e-9
+
+
+@nb.njit(cache=True, nogil=True)
+def _unique_max(values: npt.NDArray[np.float64], n: int, exclude: int, below: float) -> bool:
+    """True if every values[:n] but ``values[exclude]`` is below ``below``."""
+    for j in range(n):  # noqa: SIM110 (numba compiles no generator in all())
+        if j != exclude and not values[j] < below:
+            return False
+    return True
+
+
+@nb.njit(cache=True, nogil=True)
+def _known_ptx_map(
+    s0: float,
+    s1: npt.NDArray[np.float64],
+    s2: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    log_p: npt.NDArray[np.float64],
+) -> int:
+    """The index of a unique maximum of ``log_posterior``'s unnormalised log_l + log prior
+    (P_tx known, or no reading yet: its very arithmetic, into ``log_p``) ahead of every other
+    by ``UNIQUE_MARGIN_REL``; −1 if there is none (ties, near-ties, NaN)."""
+    n_h = s1.shape[0]
+    p = p_tx_dbm
+    best = 0
+    for i in range(n_h):
+        log_l = 0.0 if s0 == 0.0 else -0.5 * (s2[i] - 2.0 * p * s1[i] + p * p * s0)
+        log_p[i] = log_l + log_prior[i]
+        if math.isnan(log_p[i]):
+            return -1
+        if log_p[i] > log_p[best]:
+            best = i
+    top = log_p[best]
+    if not math.isfinite(top):
+        return -1
+    below = top - UNIQUE_MARGIN_REL * (1.0 + abs(top))
+    return best if _unique_max(log_p, n_h, best, below) else -1
+
+
+@nb.njit(cache=True, nogil=True)
+def _ptx_log_l(
+    loops: npt.NDArray[np.int64],
+    s0: float,
+    s: float,
+    quad: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    lo_dbm: float,
+    hi_dbm: float,
+    s1: npt.NDArray[np.float64],
+    index: npt.NDArray[np.int64],
+    k: int,
+    log_floor: float,
+    zh: npt.NDArray[np.float64],
+    zl: npt.NDArray[np.float64],
+    log_l: npt.NDArray[np.float64],
+) -> None:
+    """``log_l[j]`` = quad + log[Φ((hi − m)/s) − Φ((lo − m)/s)] + log prior of hypothesis
+    ``index[j]`` (j < k; m = S1/S0): ``log_posterior``'s arithmetic (``zh``, ``zl``: scratch)."""
+    for j in range(k):
+        m = s1[index[j]] / s0
+        zh[j] = (hi_dbm - m) / s
+        zl[j] = (lo_dbm - m) / s
+    ufunc1_unsaturated(loops, LOOP_NDTR, zh, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    ufunc1_unsaturated(loops, LOOP_NDTR, zl, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    for j in range(k):
+        zh[j] = max(zh[j] - zl[j], MASS_FLOOR)
+    ufunc1_unsaturated(loops, LOOP_LOG, zh, k, MASS_FLOOR, log_floor, 1.0, 0.0)
+    for j in range(k):
+        i = index[j]
+        log_l[j] = (quad[i] + zh[j]) + log_prior[i]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -615,8 +690,15 @@ def map_hypothesis(
     out: npt.NDArray[np.float64],
     saturate: bool,
 ) -> int:
-    """``argmax(log_posterior(...))``, the same index; ``out`` (K,) receives the log
-    posterior where it can be the maximum (−inf elsewhere); ``work`` holds at least 6·K.
+    """``argmax(log_posterior(...))``, the same index; ``out`` (K,) is scratch (where the
+    normaliser is computed, the log posterior where it can be the maximum, −inf elsewhere);
+    ``work`` holds at least 6·K.
+
+    With ``saturate``, the normaliser is skipped where the maximum is unique by a margin:
+    log_posterior subtracts one number (the normaliser) from every unnormalised value L,
+    and rounding is monotone, so an L above every other by ``UNIQUE_MARGIN_REL``·(1 + |L|)
+    (far more than the rounding of values within log K of 0) stays the only maximum, and
+    ``argmax`` returns it; ties and near-ties take the full evaluation below.
 
     With P_tx unknown (``bayes-ptx``) and ``saturate``, the P_tx mass term log[Φ(·) − Φ(·)]
     (two ndtr per hypothesis) is evaluated only for hypotheses that can matter: the term is
@@ -627,6 +709,10 @@ def map_hypothesis(
     maximum. Elsewhere every hypothesis is evaluated (``log_posterior``).
     """
     n_h = s1.shape[0]
+    if saturate and not (estimate_p_tx and s0 != 0.0):
+        best = _known_ptx_map(s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, out)
+        if best >= 0:
+            return best
     if not (estimate_p_tx and saturate and s0 != 0.0):
         log_posterior(
             loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work, out,
@@ -659,29 +745,42 @@ def map_hypothesis(
     ufunc1_unsaturated(loops, LOOP_NDTR, one, 2, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
     one[0] = max(one[0] - one[1], MASS_FLOOR)
     ufunc1_unsaturated(loops, LOOP_LOG, one, 1, MASS_FLOOR, floor[0], 1.0, 0.0)
-    cut = (quad[best] + one[0]) + log_prior[best] - PRUNE_BELOW_NATS
+    exact_best = (quad[best] + one[0]) + log_prior[best]
     index = np.empty(n_h, dtype=np.int64)
     zh = work[2 * n_h : 3 * n_h]
     zl = work[3 * n_h : 4 * n_h]
+    log_l = work[4 * n_h : 5 * n_h]
+    # First the hypotheses whose bound reaches within the margin of ``exact_best``: every
+    # other lies below the maximum by more than the margin. Where one of them is the unique
+    # maximum by the margin, it is the answer (the same ``log_l`` arithmetic as below).
+    near = exact_best - UNIQUE_MARGIN_REL * (1.0 + abs(exact_best))
+    k = 0
+    for i in range(n_h):
+        if bound[i] >= near:
+            index[k] = i
+            k += 1
+    _ptx_log_l(loops, s0, s, quad, log_prior, lo_dbm, hi_dbm, s1, index, k, floor[0], zh, zl,
+               log_l)  # fmt: skip
+    first = 0
+    for j in range(k):
+        if log_l[j] > log_l[first]:
+            first = j
+    top = log_l[first]
+    if math.isfinite(top) and top >= exact_best:
+        below = top - UNIQUE_MARGIN_REL * (1.0 + abs(exact_best))
+        if near <= below and _unique_max(log_l, k, first, below):
+            return int(index[first])
+    cut = exact_best - PRUNE_BELOW_NATS
     k = 0
     for i in range(n_h):
         out[i] = -math.inf
         if bound[i] >= cut:
             index[k] = i
-            m = s1[i] / s0
-            zh[k] = (hi_dbm - m) / s
-            zl[k] = (lo_dbm - m) / s
             k += 1
-    ufunc1_unsaturated(loops, LOOP_NDTR, zh, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
-    ufunc1_unsaturated(loops, LOOP_NDTR, zl, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
-    for j in range(k):
-        zh[j] = max(zh[j] - zl[j], MASS_FLOOR)
-    ufunc1_unsaturated(loops, LOOP_LOG, zh, k, MASS_FLOOR, floor[0], 1.0, 0.0)
+    _ptx_log_l(loops, s0, s, quad, log_prior, lo_dbm, hi_dbm, s1, index, k, floor[0], zh, zl,
+               log_l)  # fmt: skip
     top = -math.inf
-    log_l = work[4 * n_h : 5 * n_h]
     for j in range(k):
-        i = index[j]
-        log_l[j] = (quad[i] + zh[j]) + log_prior[i]
         top = max(top, log_l[j])
     packed = zl  # the kept hypotheses' shifted values, then their exp
     for j in range(k):
