@@ -22,9 +22,10 @@ do its filter update and its planner on arrays, with the same results bit for bi
   elements (once the posterior has concentrated, few). ``saturation_holds()`` checks the
   constants and that a loop's value does not depend on an element's place in the buffer;
   where it fails every element is evaluated.
-- **The same distance fields**: the geodesic field of each MAP target comes from
-  ``world.distance.geodesic_field`` (SciPy's Dijkstra, cached), fetched under the GIL only
-  when the target changes (a numba ``objmode`` block).
+- **The same distance fields**: the geodesic field of each MAP target is
+  ``world.distance.geodesic_field``'s (SciPy's Dijkstra's values, bit for bit): read from the
+  process's cache under the GIL when the target changes (a numba ``objmode`` block), or,
+  if missing, computed by ``grid_dijkstra`` without the GIL and then cached.
 """
 
 from __future__ import annotations
