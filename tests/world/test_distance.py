@@ -70,7 +70,8 @@ def test_grid_dijkstra_is_scipys_field_bit_for_bit_on_the_builtin_maps(name: str
     from rfseek.world.distance import free_cells, grid_dijkstra
 
     plan = builtin_map(name)
-    free, edge_m = free_cells(plan)
+    edges, edge_m = free_cells(plan)
+    free = ~np.asarray(plan.walls).reshape(-1)
     nx = plan.walls.shape[1]
     rng = np.random.default_rng(15)
     cells = np.flatnonzero(free)
@@ -78,7 +79,7 @@ def test_grid_dijkstra_is_scipys_field_bit_for_bit_on_the_builtin_maps(name: str
     targets = [*targets.tolist(), int(np.flatnonzero(~free)[0])]  # and a wall cell
     for target in targets:
         field = np.empty(free.shape[0])
-        grid_dijkstra(free, nx, edge_m, target, field)
+        grid_dijkstra(edges, nx, edge_m, target, field)
         _assert_same_bits(field, _scipy_field(plan, target))
 
 
@@ -92,10 +93,10 @@ def test_grid_dijkstra_is_scipys_field_on_random_grids_and_cell_sizes() -> None:
         ny, nx = (int(v) for v in rng.integers(3, 40, 2))
         walls = rng.random((ny, nx)) < rng.uniform(0.0, 0.45)
         plan = WallGrid(walls, float(rng.choice([0.1, 0.25, 0.3, 0.37, 0.5, 1.0, 1.3])))
-        free, edge_m = free_cells(plan)
+        edges, edge_m = free_cells(plan)
         for target in rng.choice(ny * nx, min(ny * nx, 20), replace=False).tolist():
             field = np.empty(ny * nx)
-            grid_dijkstra(free, nx, edge_m, target, field)
+            grid_dijkstra(edges, nx, edge_m, target, field)
             _assert_same_bits(field, _scipy_field(plan, target))
             unreachable += int(np.isinf(field).sum())
     assert unreachable > 0  # walls cut some cells off

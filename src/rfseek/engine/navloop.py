@@ -269,7 +269,7 @@ _READONLY_FIELD = nb.types.Array(nb.types.float64, 1, "C", readonly=True)
 def _fetch_field(
     key: int,
     goal_cell: int,
-    free: npt.NDArray[np.bool_],
+    edges: npt.NDArray[np.uint8],
     nx: int,
     edge_m: npt.NDArray[np.float64],
 ) -> npt.NDArray[np.float64]:
@@ -279,8 +279,8 @@ def _fetch_field(
         field = _bayes_field(key, goal_cell)
     if field.shape[0] > 0:
         return field
-    fresh = np.empty(free.shape[0])
-    grid_dijkstra(free, nx, edge_m, goal_cell, fresh)
+    fresh = np.empty(edges.shape[0])
+    grid_dijkstra(edges, nx, edge_m, goal_cell, fresh)
     with nb.objmode(field=_READONLY_FIELD):
         field = _bayes_store_field(key, goal_cell, fresh)
     return field
@@ -431,11 +431,11 @@ def run_bayes_episode(
     leg_keys: npt.NDArray[np.int64],
     leg_table: npt.NDArray[np.int64],
     leg_values: npt.NDArray[np.float64],
-    free: npt.NDArray[np.bool_],
+    edges: npt.NDArray[np.uint8],
     edge_m: npt.NDArray[np.float64],
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
-    as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled; ``free``
+    as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled; ``edges``
     and ``edge_m``: the navigator plan's ``free_cells``, for the fields it computes."""
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
@@ -456,7 +456,7 @@ def run_bayes_episode(
     last_n_eff = math.nan
     weight, bias = 0.0, 0.0
     goal = cell_index[0]  # a first field, so that the variable has its type
-    field = _fetch_field(key, goal, free, nx, edge_m)
+    field = _fetch_field(key, goal, edges, nx, edge_m)
     feasible = np.zeros(8, dtype=np.bool_)
     ex = np.empty(8)
     ey = np.empty(8)
@@ -512,7 +512,7 @@ def run_bayes_episode(
         )  # fmt: skip
         target = cell_index[best]
         if target != goal:
-            field = _fetch_field(key, target, free, nx, edge_m)
+            field = _fetch_field(key, target, edges, nx, edge_m)
             goal = target
         feasible_moves(
             p.walls, cell_m, x_nav, y_nav, step_m, p.stop_rule, p.stop_margin_m, feasible, ex, ey
@@ -599,7 +599,7 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     spatial = view.channel.fading.domain == "spatial"
     lo, hi = (float(v) for v in agent.p_tx_range_dbm)
     saturate = saturation_holds()
-    free, edge_m = free_cells(nav.plan)
+    edges, edge_m = free_cells(nav.plan)
 
     def run(
         p: EpisodeParams, table: npt.NDArray[np.float64], site: Site | None,
@@ -611,7 +611,7 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
                 p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
                 grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
                 bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi,
-                float(agent.revisit_penalty), saturate, *legs, free, edge_m,
+                float(agent.revisit_penalty), saturate, *legs, edges, edge_m,
             )  # fmt: skip
         finally:
             _LEG_CACHES.give(key, legs)

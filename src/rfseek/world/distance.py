@@ -24,6 +24,7 @@ from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment
 
 __all__ = [
     "GEODESIC_CACHE_BYTES",
+    "GRID_STEPS",
     "MIN_STEP_M",
     "WallsGrid",
     "cached_field",
@@ -135,9 +136,9 @@ def geodesic_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64]
     """
     dist = cached_field(plan, target_cell)
     if dist is None:
-        free, edge_m = free_cells(plan)
-        dist = np.empty(free.shape[0])
-        grid_dijkstra(free, plan.walls.shape[1], edge_m, int(target_cell), dist)
+        edges, edge_m = free_cells(plan)
+        dist = np.empty(edges.shape[0])
+        grid_dijkstra(edges, plan.walls.shape[1], edge_m, int(target_cell), dist)
         dist = store_field(plan, target_cell, dist)
     return dist
 
@@ -157,101 +158,104 @@ def store_field(
 
 
 @functools.lru_cache(maxsize=16)
-def free_cells(plan: WallsGrid) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
-    """(ny·nx,) free flags of ``plan``'s cells and the (2,) [orthogonal, diagonal] edge
-    lengths [m] of ``free_cell_graph`` (the same products), for ``grid_dijkstra``."""
-    free = np.ascontiguousarray(~np.asarray(plan.walls, dtype=np.bool_)).reshape(-1)
-    free.setflags(write=False)
+def free_cells(plan: WallsGrid) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64]]:
+    """``free_cell_graph`` for ``grid_dijkstra``: (ny·nx,) per cell the bits of its edges
+    (bit k: to the neighbour ``GRID_STEPS[k]``) and the (2,) [orthogonal, diagonal] edge
+    lengths [m] (the same products as the graph's)."""
+    walls = np.asarray(plan.walls, dtype=np.bool_)
+    ny, nx = walls.shape
+    free = np.pad(~walls, 1, constant_values=False)  # a wall border: no edge leaves the grid
+    edges = np.zeros((ny, nx), dtype=np.uint8)
+    for k, (dy, dx) in enumerate(GRID_STEPS):
+        ok = free[1:-1, 1:-1] & free[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
+        if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
+            ok &= free[1 + dy : 1 + dy + ny, 1:-1] & free[1:-1, 1 + dx : 1 + dx + nx]
+        edges |= ok.astype(np.uint8) << k
+    edges = edges.reshape(-1)
+    edges.setflags(write=False)
     cell_m = plan.cell_m
     edge_m = np.array([cell_m * math.hypot(0, 1), cell_m * math.hypot(1, 1)])
     edge_m.setflags(write=False)
-    return free, edge_m
+    return edges, edge_m
+
+
+GRID_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))  # (dy, dx)
+_STEP_DY = np.array([dy for dy, _ in GRID_STEPS])
+_STEP_DX = np.array([dx for _, dx in GRID_STEPS])
 
 
 @numba.njit(cache=True, nogil=True)
 def grid_dijkstra(
-    free: npt.NDArray[np.bool_],
+    edges: npt.NDArray[np.uint8],
     nx: int,
     edge_m: npt.NDArray[np.float64],
     target: int,
     dist: npt.NDArray[np.float64],
 ) -> None:
     """Dijkstra's distances [m] to flat cell ``target`` on the 8-connected free-cell grid
-    (row length ``nx``; a diagonal step needs both side cells free) into ``dist`` (ny·nx,);
-    +inf where unreachable. The very values of SciPy's ``csgraph.dijkstra`` on
+    (``free_cells``: each cell's edge bits; row length ``nx``) into ``dist`` (ny·nx,); +inf
+    where unreachable. The very values of SciPy's ``csgraph.dijkstra`` on
     ``free_cell_graph``: both settle dist[v] = min over neighbours u of dist[u] + w(u, v),
     each sum rounded once, and with positive edge lengths that fixed point is unique (the
     order of relaxations and of ties does not change it; ``tests/world/test_distance.py``
     checks it on every cell). An indexed binary heap keyed by tentative distance."""
-    n = free.shape[0]
-    ny = n // nx
+    n = edges.shape[0]
     for i in range(n):
         dist[i] = np.inf
-    heap = np.empty(n, dtype=np.int64)  # cells, a min-heap on dist
+    heap = np.empty(n, dtype=np.int64)  # cells, a min-heap on their keys
+    key = np.empty(n)  # heap[i]'s tentative distance
     where = np.full(n, -1, dtype=np.int64)  # a cell's place in the heap; -2 settled
+    offset = np.empty(8, dtype=np.int64)
+    length = np.empty(8)
+    for k in range(8):
+        offset[k] = _STEP_DY[k] * nx + _STEP_DX[k]
+        length[k] = edge_m[1] if _STEP_DY[k] != 0 and _STEP_DX[k] != 0 else edge_m[0]
     dist[target] = 0.0
-    heap[0] = target
-    where[target] = 0
+    heap[0], key[0], where[target] = target, 0.0, 0
     size = 1
-    w_orth, w_diag = edge_m[0], edge_m[1]
     while size > 0:
         u = heap[0]
+        du = key[0]
         where[u] = -2
         size -= 1
         if size > 0:  # the last cell to the root, sifted down
-            c = heap[size]
-            dc = dist[c]
+            c, kc = heap[size], key[size]
             i = 0
             while True:
                 child = 2 * i + 1
                 if child >= size:
                     break
-                if child + 1 < size and dist[heap[child + 1]] < dist[heap[child]]:
+                if child + 1 < size and key[child + 1] < key[child]:
                     child += 1
-                if dist[heap[child]] < dc:
-                    heap[i] = heap[child]
+                if key[child] < kc:
+                    heap[i], key[i] = heap[child], key[child]
                     where[heap[i]] = i
                     i = child
                 else:
                     break
-            heap[i] = c
-            where[c] = i
-        if not free[u]:  # a wall cell has no edges (only a wall target is settled)
-            continue
-        uy, ux = u // nx, u % nx
-        du = dist[u]
-        for dy in range(-1, 2):
-            vy = uy + dy
-            if vy < 0 or vy >= ny:
+            heap[i], key[i], where[c] = c, kc, i
+        bits = edges[u]
+        for k in range(8):
+            if not (bits >> k) & 1:
                 continue
-            for dx in range(-1, 2):
-                vx = ux + dx
-                if (dx == 0 and dy == 0) or vx < 0 or vx >= nx:
-                    continue
-                v = vy * nx + vx
-                if not free[v] or where[v] == -2:
-                    continue
-                if dx != 0 and dy != 0:  # no corner cutting
-                    if not (free[uy * nx + vx] and free[vy * nx + ux]):
-                        continue
-                    alt = du + w_diag
-                else:
-                    alt = du + w_orth
-                if alt < dist[v]:
-                    dist[v] = alt
-                    i = where[v]
-                    if i < 0:  # a new cell at the bottom
-                        i = size
-                        size += 1
-                    while i > 0:  # sifted up
-                        parent = (i - 1) // 2
-                        if dist[heap[parent]] <= alt:
-                            break
-                        heap[i] = heap[parent]
-                        where[heap[i]] = i
-                        i = parent
-                    heap[i] = v
-                    where[v] = i
+            v = u + offset[k]
+            if where[v] == -2:
+                continue
+            alt = du + length[k]
+            if alt < dist[v]:
+                dist[v] = alt
+                i = where[v]
+                if i < 0:  # a new cell at the bottom
+                    i = size
+                    size += 1
+                while i > 0:  # sifted up
+                    parent = (i - 1) // 2
+                    if key[parent] <= alt:
+                        break
+                    heap[i], key[i] = heap[parent], key[parent]
+                    where[heap[i]] = i
+                    i = parent
+                heap[i], key[i], where[v] = v, alt, i
 
 
 _NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
