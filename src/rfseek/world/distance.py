@@ -165,13 +165,13 @@ def free_cells(plan: WallsGrid) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.f
     walls = np.asarray(plan.walls, dtype=np.bool_)
     ny, nx = walls.shape
     free = np.pad(~walls, 1, constant_values=False)  # a wall border: no edge leaves the grid
-    edges = np.zeros((ny, nx), dtype=np.uint8)
+    grid = np.zeros((ny, nx), dtype=np.uint8)
     for k, (dy, dx) in enumerate(GRID_STEPS):
         ok = free[1:-1, 1:-1] & free[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
         if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
             ok &= free[1 + dy : 1 + dy + ny, 1:-1] & free[1:-1, 1 + dx : 1 + dx + nx]
-        edges |= ok.astype(np.uint8) << k
-    edges = edges.reshape(-1)
+        grid |= ok.astype(np.uint8) << k
+    edges = grid.reshape(-1)
     edges.setflags(write=False)
     cell_m = plan.cell_m
     edge_m = np.array([cell_m * math.hypot(0, 1), cell_m * math.hypot(1, 1)])
