@@ -177,10 +177,41 @@ def _python_cpu_s(spec: EpisodeSpec, episodes: int) -> float:
     return time.process_time() - t0
 
 
+def main_fields(argv: list[str]) -> None:
+    """Thread CPU time per geodesic field of the office: ``grid_dijkstra`` against SciPy's
+    Dijkstra on ``free_cell_graph`` (what ``geodesic_field`` ran before), N targets, three
+    rounds. ``python benchmarks/test_bench_navigators.py fields 100``"""
+    import numpy as np
+    from scipy.sparse import csgraph
+
+    from rfseek.world.distance import free_cell_graph, free_cells, grid_dijkstra
+
+    n = int(argv[0])
+    edges, edge_m = free_cells(PLAN)
+    nx = PLAN.walls.shape[1]
+    graph = free_cell_graph(PLAN)
+    targets = np.flatnonzero(edges)[:: max(1, int(np.count_nonzero(edges)) // n)][:n]
+    field = np.empty(edges.shape[0])
+    grid_dijkstra(edges, nx, edge_m, int(targets[0]), field)  # compile
+    for _ in range(3):
+        t0 = time.thread_time()
+        for t in targets:
+            grid_dijkstra(edges, nx, edge_m, int(t), field)
+        ours = (time.thread_time() - t0) / len(targets)
+        t0 = time.thread_time()
+        for t in targets:
+            csgraph.dijkstra(graph, directed=False, indices=int(t))
+        scipy = (time.thread_time() - t0) / len(targets)
+        print(f"grid_dijkstra {ours * 1e3:.2f} ms, SciPy {scipy * 1e3:.2f} ms a field "
+              f"({scipy / ours:.1f}x)", flush=True)  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
     if sys.argv[1:2] == ["cell"]:
         main_cell(sys.argv[2:])
+    elif sys.argv[1:2] == ["fields"]:
+        main_fields(sys.argv[2:])
     else:
         main(sys.argv[1:])
