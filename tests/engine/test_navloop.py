@@ -262,20 +262,60 @@ def test_map_hypothesis_is_the_argmax_of_the_log_posterior(estimate_p_tx: bool) 
     states = ((0.0, 1.0, 1.0), (0.02, 5.0, 1.0), (3.0, 40.0, 50.0), (40.0, 400.0, 5000.0),
               (400.0, 10.0, 1e5), (5.0, 3.0, 1e-3))  # (S0, spread of S1/S0, misfit)  # fmt: skip
     for s0, spread, fit in states:
-        for _ in range(5):
+        for rep in range(6):
             s1 = s0 * rng.normal(0.0, spread, n_h)
             s2 = s1 * s1 / max(s0, 1e-9) + rng.exponential(fit, n_h)
             s2[rng.integers(0, n_h, 3)] = s1[:3] ** 2 / max(s0, 1e-9)  # near-ties at the top
-            full, fast = np.empty(n_h), np.empty(n_h)
-            args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+            prior = log_prior.copy()
+            if rep % 2:  # a twin of the best: no unique maximum, the normalised evaluation
+                full = np.empty(n_h)
+                log_posterior(loops, s0, s1, s2, prior, estimate_p_tx, 3.0, -20.0, 20.0, work,
+                              full, True)  # fmt: skip
+                top, twin = int(np.argmax(full)), int(rng.integers(0, n_h))
+                s1[twin], s2[twin], prior[twin] = s1[top], s2[top], prior[top]
+            full, fast = np.empty(n_h), np.full(n_h, np.nan)
+            args = (loops, s0, s1, s2, prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
             log_posterior(*args, full, True)
             best = map_hypothesis(*args, fast, True)
             assert best == int(np.argmax(full))
+            if not estimate_p_tx or s0 == 0.0 or np.isnan(fast).all():
+                continue  # the unique maximum by a margin: no normaliser computed
             kept = np.isfinite(fast)
             np.testing.assert_array_equal(fast[kept], full[kept])
             assert (full[~kept] < full.max() - 746.0).all()
             pruned += int((~kept).sum())
     assert pruned > 0 or not estimate_p_tx  # the cut was taken
+
+
+@pytest.mark.parametrize("estimate_p_tx", [False, True])
+def test_map_hypothesis_resolves_ties_and_near_ties_as_argmax(estimate_p_tx: bool) -> None:
+    """Equal priors (the grid's equal blocks) and equal or almost equal statistics: the
+    first of the tied maxima, as ``np.argmax`` of the normalised log posterior gives."""
+    rng = np.random.default_rng(8)
+    loops = ufunc_loops()
+    n_h = 500
+    log_prior = np.log(np.full(n_h, 1.0 / n_h))
+    log_prior[::7] = np.log(0.5 / n_h)
+    work = np.empty(6 * n_h)
+    unique = tied = 0
+    for s0 in (0.0, 0.3, 4.0, 60.0):
+        for nudge in (0.0, 1e-14, 1e-11, 1e-6, 1e-2, 3.0):
+            s1 = s0 * rng.normal(0.0, 4.0, n_h)
+            s2 = s1 * s1 / max(s0, 1e-9) + rng.exponential(20.0, n_h)
+            lead = int(rng.integers(0, n_h))
+            s2[lead] = s1[lead] ** 2 / max(s0, 1e-9)  # a clear leader...
+            twin = int(rng.integers(0, n_h))
+            s1[twin], s2[twin] = s1[lead], s2[lead] * (1.0 + nudge) + nudge  # ...and a twin
+            log_prior[twin] = log_prior[lead]
+            full, out = np.empty(n_h), np.empty(n_h)
+            args = (loops, s0, s1, s2, log_prior, estimate_p_tx, 3.0, -20.0, 20.0, work)
+            log_posterior(*args, full, True)
+            best = map_hypothesis(*args, out, True)
+            assert best == int(np.argmax(full)), (s0, nudge)
+            tops = int((full == full.max()).sum())
+            unique += tops == 1
+            tied += tops > 1
+    assert unique > 0 and tied > 0
 
 
 def test_compiled_runner_covers_every_parameter_of_texplore() -> None:
@@ -311,3 +351,66 @@ def test_heading_free_matches_heading_moves(stop_rule: bool) -> None:
         )
         got = [heading_free(walls, plan.cell_m, x, y, step_m, stop_rule, 0.05, a) for a in range(8)]
         assert got == feasible.tolist()
+
+
+def test_bayes_loop_computes_missing_fields_as_scipy_and_caches_them() -> None:
+    from scipy.sparse import csgraph
+
+    from rfseek.world import distance
+
+    spec = EpisodeSpec(agent=make_agent("bayes-ptx"), **CELLS["toy-stop-radius"])
+    runner = compiled_runner(spec)
+    assert runner is not None
+    plan = spec.navigator_view.grid
+    cache = distance._GEODESIC_FIELDS
+    saved = dict(cache._items)
+    cache._items.clear()
+    cache.nbytes = 0
+    try:
+        rng = episode_rng(5, 0)
+        table, site = spec.draw_channel(rng)
+        runner(spec.kernel_params(), table, site, rng)
+        fields = {key[1]: value for key, value in cache._items.items() if key[0] == plan}
+        assert len(fields) >= 2  # the first target's field and at least one more
+        graph = distance.free_cell_graph(plan)
+        for target, field in fields.items():
+            assert not field.flags.writeable
+            ref = csgraph.dijkstra(graph, directed=False, indices=target)
+            assert np.array_equal(field.view(np.int64), ref.view(np.int64))
+    finally:
+        cache._items.clear()
+        cache._items.update(saved)
+        cache.nbytes = sum(v.nbytes for v in saved.values())
+
+
+def test_leg_caches_outlive_a_batch_and_keep_within_their_bound() -> None:
+    from rfseek.engine.navloop import LegCaches, leg_cache
+
+    one = sum(a.nbytes for a in leg_cache(100))
+    pool = LegCaches(max_bytes=2 * one)
+    a = pool.take(1, 100)
+    b = pool.take(1, 100)  # none idle: a second, fresh cache
+    assert a[0] is not b[0]
+    pool.give(1, a)
+    pool.give(1, b)
+    assert pool.take(1, 100)[0] is b[0]  # an idle cache of the key is handed out again
+    pool.give(1, b)
+    pool.give(2, leg_cache(100))  # over the bound: key 1's oldest idle cache goes
+    assert pool.nbytes == 2 * one
+    assert pool.take(1, 100)[0] is b[0]
+    assert pool.take(1, 100)[0] is not a[0]  # a was dropped: fresh
+
+
+def test_bayes_batch_after_another_reads_their_legs_and_matches_python_loop() -> None:
+    """A second batch of a cell starts with the legs of the first (the pool), same results."""
+    spec = EpisodeSpec(agent=make_agent("bayes"), **CELLS["toy-stop-radius"])
+    params = spec.kernel_params()
+    first = run_batch(spec, 3, seed=12, workers=1)
+    again = run_batch(spec, 3, seed=12, workers=1)  # every leg now in a cache
+    for i in range(3):
+        rng = episode_rng(12, i)
+        table, site = spec.draw_channel(rng)
+        python = run_python_episode(spec, spec.agent, params, table, site, rng)[0]
+        for result in (first, again):
+            assert result.time_s[i] == python.time_s and result.epochs[i] == python.epochs
+            assert result.final_distance_m[i] == python.final_distance_m

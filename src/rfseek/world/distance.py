@@ -19,20 +19,24 @@ import numba
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
-from scipy.sparse import csgraph
 
 from .geometry import HEADING_UX, HEADING_UY, N_HEADINGS, free_distance, segment_blocked
 
 __all__ = [
     "GEODESIC_CACHE_BYTES",
+    "GRID_STEPS",
     "MIN_STEP_M",
     "WallsGrid",
+    "cached_field",
     "feasible_moves",
     "field_at",
     "free_cell_graph",
+    "free_cells",
     "geodesic_field",
+    "grid_dijkstra",
     "heading_flight",
     "heading_moves",
+    "store_field",
 ]
 
 MIN_STEP_M = 1e-6  # [m] a stop-rule move shorter than this counts as not moving
@@ -125,18 +129,133 @@ _GEODESIC_FIELDS = _FieldCache(GEODESIC_CACHE_BYTES)
 
 
 def geodesic_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64]:
-    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell``.
+    """(ny·nx,) shortest distance [m] through free cells to flat cell ``target_cell``
+    (``free_cell_graph``'s distances, bit for bit: ``grid_dijkstra``).
 
     Cached, least recently used first out, at most ``GEODESIC_CACHE_BYTES`` per process.
     """
-    key = (plan, int(target_cell))
-    dist = _GEODESIC_FIELDS.get(key)
+    dist = cached_field(plan, target_cell)
     if dist is None:
-        graph = free_cell_graph(plan)
-        dist = np.asarray(csgraph.dijkstra(graph, directed=False, indices=target_cell))
-        dist.setflags(write=False)
-        _GEODESIC_FIELDS.put(key, dist)
+        edges, edge_m = free_cells(plan)
+        dist = np.empty(edges.shape[0])
+        grid_dijkstra(edges, plan.walls.shape[1], edge_m, int(target_cell), dist)
+        dist = store_field(plan, target_cell, dist)
     return dist
+
+
+def cached_field(plan: WallsGrid, target_cell: int) -> npt.NDArray[np.float64] | None:
+    """The cached ``geodesic_field`` of ``plan`` to ``target_cell``, or None."""
+    return _GEODESIC_FIELDS.get((plan, int(target_cell)))
+
+
+def store_field(
+    plan: WallsGrid, target_cell: int, dist: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Make ``dist`` read-only and cache it as ``plan``'s field to ``target_cell``."""
+    dist.setflags(write=False)
+    _GEODESIC_FIELDS.put((plan, int(target_cell)), dist)
+    return dist
+
+
+@functools.lru_cache(maxsize=16)
+def free_cells(plan: WallsGrid) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.float64]]:
+    """``free_cell_graph`` for ``grid_dijkstra``: (ny·nx,) per cell the bits of its edges
+    (bit k: to the neighbour ``GRID_STEPS[k]``) and the (2,) [orthogonal, diagonal] edge
+    lengths [m] (the same products as the graph's)."""
+    walls = np.asarray(plan.walls, dtype=np.bool_)
+    ny, nx = walls.shape
+    free = np.pad(~walls, 1, constant_values=False)  # a wall border: no edge leaves the grid
+    grid = np.zeros((ny, nx), dtype=np.uint8)
+    for k, (dy, dx) in enumerate(GRID_STEPS):
+        ok = free[1:-1, 1:-1] & free[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
+        if dx != 0 and dy != 0:  # no corner cutting: both orthogonal neighbours free
+            ok &= free[1 + dy : 1 + dy + ny, 1:-1] & free[1:-1, 1 + dx : 1 + dx + nx]
+        grid |= ok.astype(np.uint8) << k
+    edges = grid.reshape(-1)
+    edges.setflags(write=False)
+    cell_m = plan.cell_m
+    edge_m = np.array([cell_m * math.hypot(0, 1), cell_m * math.hypot(1, 1)])
+    edge_m.setflags(write=False)
+    return edges, edge_m
+
+
+GRID_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))  # (dy, dx)
+_STEP_DY = np.array([dy for dy, _ in GRID_STEPS])
+_STEP_DX = np.array([dx for _, dx in GRID_STEPS])
+
+
+@numba.njit(cache=True, nogil=True)
+def grid_dijkstra(
+    edges: npt.NDArray[np.uint8],
+    nx: int,
+    edge_m: npt.NDArray[np.float64],
+    target: int,
+    dist: npt.NDArray[np.float64],
+) -> None:
+    """Dijkstra's distances [m] to flat cell ``target`` on the 8-connected free-cell grid
+    (``free_cells``: each cell's edge bits; row length ``nx``) into ``dist`` (ny·nx,); +inf
+    where unreachable. The very values of SciPy's ``csgraph.dijkstra`` on
+    ``free_cell_graph``: both settle dist[v] = min over neighbours u of dist[u] + w(u, v),
+    each sum rounded once, and with positive edge lengths that fixed point is unique (the
+    order of relaxations and of ties does not change it; ``tests/world/test_distance.py``
+    checks it on every cell). An indexed binary heap keyed by tentative distance."""
+    n = edges.shape[0]
+    for i in range(n):
+        dist[i] = np.inf
+    heap = np.empty(n, dtype=np.int64)  # cells, a min-heap on their keys
+    key = np.empty(n)  # heap[i]'s tentative distance
+    where = np.full(n, -1, dtype=np.int64)  # a cell's place in the heap; -2 settled
+    offset = np.empty(8, dtype=np.int64)
+    length = np.empty(8)
+    for k in range(8):
+        offset[k] = _STEP_DY[k] * nx + _STEP_DX[k]
+        length[k] = edge_m[1] if _STEP_DY[k] != 0 and _STEP_DX[k] != 0 else edge_m[0]
+    dist[target] = 0.0
+    heap[0], key[0], where[target] = target, 0.0, 0
+    size = 1
+    while size > 0:
+        u = heap[0]
+        du = key[0]
+        where[u] = -2
+        size -= 1
+        if size > 0:  # the last cell to the root, sifted down
+            c, kc = heap[size], key[size]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                if child + 1 < size and key[child + 1] < key[child]:
+                    child += 1
+                if key[child] < kc:
+                    heap[i], key[i] = heap[child], key[child]
+                    where[heap[i]] = i
+                    i = child
+                else:
+                    break
+            heap[i], key[i], where[c] = c, kc, i
+        bits = edges[u]
+        for k in range(8):
+            if not (bits >> k) & 1:
+                continue
+            v = u + offset[k]
+            if where[v] == -2:
+                continue
+            alt = du + length[k]
+            if alt < dist[v]:
+                dist[v] = alt
+                i = where[v]
+                if i < 0:  # a new cell at the bottom
+                    i = size
+                    size += 1
+                while i > 0:  # sifted up
+                    parent = (i - 1) // 2
+                    if key[parent] <= alt:
+                        break
+                    heap[i], key[i] = heap[parent], key[parent]
+                    where[heap[i]] = i
+                    i = parent
+                heap[i], key[i], where[v] = v, alt, i
 
 
 _NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
