@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -203,8 +204,8 @@ def _point_masses(nav: RobustBayesNavigator, masses: dict[int, float]) -> None:
 
 
 def test_robust_commit_planner_keeps_its_goal_until_another_scores_switch_ratio_more() -> None:
-    agent = RobustBayesAgent(goal_radius_m=0.25)  # the disc holds the hypothesis alone
-    assert agent.planner == "commit"
+    # The disc holds the hypothesis alone.
+    agent = RobustBayesAgent(goal_radius_m=0.25, planner="commit")
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
     rng = np.random.default_rng(1)
@@ -236,7 +237,8 @@ def test_robust_commit_planner_goes_for_a_far_mode_with_more_mass() -> None:
     flight) wins with 1.5 times its mass, as M / (D + D0) says: (40 + 50) / (10 + 50) = 1.5
     (D0 = 20 m, the previous default, asked for 2.3 times: the UAV went for small near
     modes, the tuning of docs/model.md §4.9)."""
-    agent = RobustBayesAgent(goal_radius_m=0.25)  # the disc holds the hypothesis alone
+    # The disc holds the hypothesis alone.
+    agent = RobustBayesAgent(goal_radius_m=0.25, planner="commit")
     assert agent.travel_offset_m == 50.0
     view = EpisodeSpec(plan=ROOMS, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
@@ -251,7 +253,7 @@ def test_robust_commit_planner_goes_for_a_far_mode_with_more_mass() -> None:
     nav.goal_field(np.random.default_rng(1))
     assert nav._goal == far
     # The previous default keeps the near mode at that mass ratio.
-    old = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=20.0)
+    old = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=20.0, planner="commit")
     nav = old.navigator(view, np.random.default_rng(0))
     _point_masses(nav, {near: 1.0, far: 1.1 * ratio})
     nav.goal_field(np.random.default_rng(1))
@@ -327,3 +329,65 @@ def test_robust_searched_hypotheses_are_refuted_under_the_radius_rule_only() -> 
     off = RobustBayesAgent(exclude_searched=False).navigator(view, np.random.default_rng(0))
     off.observe(_result(off, 0, 0, view.step_m, -60.0), np.random.default_rng(0))
     assert not off._searched.any()
+
+
+def test_robust_info_planner_flies_to_the_most_informative_point_while_spread() -> None:
+    """Two equal modes far apart: a reading near one tells them apart, one between them does
+    not. With distance made irrelevant (D0 huge) the information phase flies to the reading
+    point of most information, which lies near a mode; once one disc holds ``info_mass`` of
+    the mass, the committed goal takes over (the mode itself)."""
+    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9)
+    assert agent.planner == "info"
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    xy = nav.grid.xy_m
+    west = int(np.argmin(np.hypot(xy[:, 0] - 2.0, xy[:, 1] - 9.0)))
+    east = int(np.argmin(np.hypot(xy[:, 0] - 18.0, xy[:, 1] - 9.0)))
+    _point_masses(nav, {west: 1.0, east: 1.0})
+    info = nav.information(nav.posterior())
+    points = nav._info_tables()[0]
+    assert info.shape == points.shape
+    assert (info >= 0.0).all() and info.max() <= math.log(2.0) + 1e-3  # at most one bit
+    d_west = np.hypot(*(xy[points] - xy[west]).T)
+    d_east = np.hypot(*(xy[points] - xy[east]).T)
+    middle = int(np.argmin(np.abs(d_west - d_east) + 0.01 * d_west))
+    assert info[middle] < 0.2 * info.max()  # both modes predict about the same level there
+    best = int(np.argmax(info))
+    assert min(d_west[best], d_east[best]) < 4.0
+    field = nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal == best
+    want = geodesic_field(nav.plan, int(nav.grid.cell_index[points[best]]))
+    np.testing.assert_array_equal(field, want)
+    # Concentrated: the committed goal (the mode), not a reading point.
+    _point_masses(nav, {west: 1.0})
+    field = nav.goal_field(np.random.default_rng(1))
+    assert nav._goal == west and nav._info_goal is None
+    np.testing.assert_array_equal(field, geodesic_field(nav.plan, int(nav.grid.cell_index[west])))
+
+
+def test_robust_info_planner_never_returns_to_a_point_read() -> None:
+    """A leg flown within ``info_read_m`` of a reading point reads it (its shadowing is then
+    known): it is never a goal again, and with every point read the committed goal flies."""
+    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9)
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    points = nav._info_tables()[0]
+    xy = nav.grid.xy_m
+    assert nav._info_read is not None and not nav._info_read.any()
+    nav.observe(_result(nav, 0, 0, view.step_m, -70.0), np.random.default_rng(0))
+    leg_end = np.array([nav.x_m, nav.y_m])
+    read = nav._info_read.copy()
+    near = np.hypot(*(xy[points] - leg_end).T) <= agent.info_read_m
+    assert read[near].all() and read.any() and not read.all()
+    west = int(np.argmin(np.hypot(xy[:, 0] - 2.0, xy[:, 1] - 9.0)))
+    east = int(np.argmin(np.hypot(xy[:, 0] - 18.0, xy[:, 1] - 9.0)))
+    _point_masses(nav, {west: 1.0, east: 1.0})
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal is not None and not read[nav._info_goal]
+    nav._info_read[:] = True
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal is None and nav._goal in (west, east)
+    with pytest.raises(ConfigError, match="info_mass"):
+        RobustBayesAgent(info_mass=1.5)
+    with pytest.raises(ConfigError, match="info_spacing_m"):
+        RobustBayesAgent(info_spacing_m=0.0)

@@ -11,6 +11,7 @@ from scipy import integrate, special, stats
 
 from rfseek.agents import RobustBayesAgent
 from rfseek.agents._robust_kernels import (
+    candidate_information,
     fold_censored,
     fold_reading,
     log_likelihood,
@@ -231,3 +232,46 @@ def test_robust_new_options_validate() -> None:
         RobustBayesAgent(residual_dof=-1.0)
     with pytest.raises(ConfigError, match="residual_dof"):
         RobustBayesAgent(residual_dof=math.inf)
+
+
+def _mixture_information(weights: np.ndarray, mu: np.ndarray, sigma: float) -> float:
+    """I = H(Σ w N(μ, σ²)) − ½ log(2πeσ²) by quadrature."""
+
+    def density(y: float) -> float:
+        return float(weights @ stats.norm.pdf(y, mu, sigma))
+
+    def integrand(y: float) -> float:
+        f = density(y)
+        return -f * math.log(f) if f > 0.0 else 0.0
+
+    lo, hi = mu.min() - 12.0 * sigma, mu.max() + 12.0 * sigma
+    h, _ = integrate.quad(integrand, lo, hi, limit=400, points=list(mu))
+    return h - 0.5 * math.log(2.0 * math.pi * math.e * sigma * sigma)
+
+
+def test_candidate_information_is_the_mixture_information() -> None:
+    """Three hypotheses, four reading points: the predicted levels (P0, exponent by LOS, wall
+    loss) and the information against quadrature of the mixture's entropy; equal predictions
+    give none, far-apart ones up to the weights' entropy."""
+    weight = np.array([0.2, 0.3, 0.5])
+    p0 = np.array([-30.0, -40.0, -35.0])
+    n_nlos = np.array([3.0, 3.5, 2.8])
+    n_los = np.array([2.0, 1.8, 2.0])
+    wall_db = np.array([4.0, 2.0, 0.0])
+    hyp = np.array([0, 2, 3])  # columns of the tables (a fourth hypothesis left out)
+    log_dist = np.array(
+        [[0.5, 9.0, 1.0, 0.2], [1.2, 9.0, 0.1, 1.0], [0.5, 9.0, 0.0, 0.25], [0.0, 9.0, 3.0, 6.0]],
+        dtype=np.float32,
+    )
+    walls = np.array([[2, 0, 0, 5], [0, 7, 3, 1], [0, 0, 0, 0], [0, 0, 0, 0]], dtype=np.uint16)
+    sigma = 8.0
+    out = np.empty(4)
+    candidate_information(weight, p0, n_nlos, n_los, wall_db, hyp, log_dist, walls, sigma, out)
+    for q in range(4):
+        n = np.where(walls[q, hyp] == 0, n_los, n_nlos)
+        mu = p0 - 10.0 * n * log_dist[q, hyp].astype(np.float64) - wall_db * walls[q, hyp]
+        assert out[q] == pytest.approx(_mixture_information(weight, mu, sigma), abs=2e-3)
+    assert out[2] == pytest.approx(0.0, abs=1e-3)  # every hypothesis predicts −40 dBm
+    entropy = float(-(weight @ np.log(weight)))
+    assert out[3] == pytest.approx(entropy, abs=1e-3)  # −30, −94, −155 dBm: told apart
+    assert 0.05 < out[0] < out[3] and 0.05 < out[1] < out[3]

@@ -16,7 +16,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["fold_censored", "fold_reading", "log_likelihood", "ndtr"]
+__all__ = ["candidate_information", "fold_censored", "fold_reading", "log_likelihood", "ndtr"]
 
 
 SQRT1_2 = 1.0 / math.sqrt(2.0)
@@ -279,3 +279,71 @@ def log_likelihood(
             if u >= cut:
                 total += math.exp(u - top)
         out[k] = top + math.log(total)
+
+
+INFO_BIN_DB = 0.5  # candidate_information: histogram bin [dB]
+INFO_REACH_SDS = 5.0  # and the Gaussian kernel's reach [standard deviations]
+
+
+@numba.njit(cache=True, nogil=True)
+def candidate_information(
+    weight: np.ndarray, p0_dbm: np.ndarray, n_nlos: np.ndarray, n_los: np.ndarray,
+    wall_db: np.ndarray, hyp: np.ndarray, log_dist: np.ndarray, walls: np.ndarray,
+    sigma_db: float, out: np.ndarray,
+) -> None:  # fmt: skip
+    """(Q,) into ``out``: the mutual information [nats] between a reading taken at each
+    candidate point q and the source's position, under the posterior.
+
+    Hypothesis i (``hyp[i]``, posterior ``weight[i]``, its own P0 and most likely triple)
+    predicts the level μ_iq = P0_i − 10·n·``log_dist[q, hyp[i]]`` − L_w·W, W =
+    ``walls[q, hyp[i]]``, n = ``n_los[i]`` where W = 0, else ``n_nlos[i]``; the reading is
+    μ_iq + N(0, σ²), σ = ``sigma_db`` (shadowing, fading, P0's spread). The reading's density
+    is the mixture Σ_i w_i N(μ_iq, σ²): I = H(mixture) − ½·log(2πe·σ²), the mixture's entropy
+    from the weights binned in ``INFO_BIN_DB`` steps (linear interpolation between the two
+    nearest bins) and convolved with the Gaussian truncated at ``INFO_REACH_SDS``·σ.
+    """
+    n_q = log_dist.shape[0]
+    n_h = hyp.shape[0]
+    mu = np.empty(n_h)
+    half = math.ceil(INFO_REACH_SDS * sigma_db / INFO_BIN_DB)
+    kernel = np.empty(2 * half + 1)
+    total = 0.0
+    for i in range(2 * half + 1):
+        z = (i - half) * INFO_BIN_DB / sigma_db
+        kernel[i] = math.exp(-0.5 * z * z)
+        total += kernel[i]
+    for i in range(2 * half + 1):
+        kernel[i] /= total
+    own = 0.5 * math.log(2.0 * math.pi * math.e * sigma_db * sigma_db)
+    for q in range(n_q):
+        lo = math.inf
+        hi = -math.inf
+        for i in range(n_h):
+            k = hyp[i]
+            w = walls[q, k]
+            n = n_los[i] if w == 0 else n_nlos[i]
+            m = p0_dbm[i] - 10.0 * n * log_dist[q, k] - wall_db[i] * w
+            mu[i] = m
+            lo = min(lo, m)
+            hi = max(hi, m)
+        n_bins = int((hi - lo) / INFO_BIN_DB) + 2
+        hist = np.zeros(n_bins)
+        for i in range(n_h):
+            pos = (mu[i] - lo) / INFO_BIN_DB
+            b = min(int(pos), n_bins - 2)
+            frac = pos - b
+            hist[b] += weight[i] * (1.0 - frac)
+            hist[b + 1] += weight[i] * frac
+        n_out = n_bins + 2 * half
+        entropy = 0.0
+        mass = 0.0
+        for t in range(n_out):
+            f = 0.0
+            for b in range(max(0, t - 2 * half), min(n_bins, t + 1)):
+                f += hist[b] * kernel[t - b]
+            if f > 0.0:
+                entropy -= f * math.log(f)
+                mass += f
+        # Discrete entropy of the binned density + log(bin): its differential entropy.
+        entropy = entropy / mass + math.log(mass) + math.log(INFO_BIN_DB)
+        out[q] = max(0.0, entropy - own)

@@ -85,7 +85,7 @@ from rfseek.world.distance import free_cell_graph
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 from rfseek.world.materials import N_MATERIALS
 
-from ._robust_kernels import fold_censored, fold_reading, log_likelihood
+from ._robust_kernels import candidate_information, fold_censored, fold_reading, log_likelihood
 from .bayes import BayesNavigator, check_filter_params, fade_stats_db
 
 if TYPE_CHECKING:
@@ -100,7 +100,15 @@ SHARED_CROSSING_CACHE_SIZE = 3_000  # cells whose wall counts (map known) a proc
 # for every episode on a plan, so a process's navigators share them (uint16, read-only use).
 SHARED_CROSSINGS: dict[tuple[bytes, int], npt.NDArray[np.uint16]] = {}
 GOAL_CACHE_SIZE = 256  # cells (goals, the UAV's) whose distance fields a navigator keeps
-PLANNERS = ("commit", "expected", "map")
+PLANNERS = ("info", "commit", "expected", "map")
+INFO_TABLES_SIZE = 4  # plans whose reading-point tables a process keeps
+INFO_PRUNE = 1e-6  # information: hypotheses below this share of the most probable one left out
+# Reading points of the information phase per (plan digest, spacing): (Q,) hypothesis index of
+# each point, (Q, K) log10(max(d, 1 m) / d_ref) and walls crossed to every hypothesis.
+INFO_TABLES: dict[
+    tuple[bytes, float, float],
+    tuple[npt.NDArray[np.int64], npt.NDArray[np.float32], npt.NDArray[np.uint16]],
+] = {}
 
 
 @functools.lru_cache(maxsize=8)
@@ -170,10 +178,18 @@ class RobustBayesAgent:
             ``intercept_range_db`` [m] (*assumed*).
         revisit_block_m: a reading is weighted 1/(1 + k), k the earlier readings whose leg
             middle fell in the same square of this side [m] (*assumed*); 0: off.
-        planner: ``commit`` (fly to a committed goal: the most mass found per metre,
-            ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected`` (descend
+        planner: ``info`` (while the posterior is spread, fly to the reading point of most
+            information per metre, then as ``commit``: ``info_mass``, ``info_spacing_m``,
+            ``info_read_m``), ``commit`` (fly to a committed goal: the most mass found per
+            metre, ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected`` (descend
             the posterior's expected geodesic distance, estimated from ``plan_samples`` draws
             re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
+        info_mass: planner ``info``: the information phase lasts while no goal disc holds
+            this much posterior mass [-] (*assumed*, tuned on seeds 1–3).
+        info_spacing_m: spacing of the lattice of reading points of the information phase [m]
+            (*assumed*).
+        info_read_m: a reading point within this distance of a leg flown is read (its
+            shadowing is then known: about d_corr / 2) [m] (*assumed*).
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
@@ -201,7 +217,10 @@ class RobustBayesAgent:
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     revisit_block_m: float = 2.0
-    planner: str = "commit"
+    planner: str = "info"
+    info_mass: float = 0.25
+    info_spacing_m: float = 4.0
+    info_read_m: float = 3.0
     goal_radius_m: float = 5.0
     travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
@@ -238,6 +257,10 @@ class RobustBayesAgent:
         check_positive("reference_m", self.reference_m, "m")
         check_choice("planner", self.planner, PLANNERS)
         check_positive("goal_radius_m", self.goal_radius_m, "m")
+        if not (math.isfinite(self.info_mass) and 0.0 <= self.info_mass <= 1.0):
+            raise ConfigError(f"info_mass must be a number in [0, 1], got {self.info_mass!r}")
+        check_positive("info_spacing_m", self.info_spacing_m, "m")
+        check_nonnegative("info_read_m", self.info_read_m, "m")
         check_positive("travel_offset_m", self.travel_offset_m, "m")
         if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
             raise ConfigError(f"switch_ratio must be a number >= 1, got {self.switch_ratio!r}")
@@ -327,6 +350,10 @@ class RobustBayesNavigator(BayesNavigator):
         self._field_plan = self.plan
         self._readings: dict[tuple[int, int], int] = {}
         self._goal: int | None = None  # committed hypothesis (planner = "commit")
+        self._info_goal: int | None = None  # reading point of the information phase
+        self._info_read: npt.NDArray[np.bool_] | None = None  # (Q,) reading points read
+        if params.planner == "info" and self.map_known:
+            self._info_read = np.zeros(self._info_tables()[0].shape[0], dtype=np.bool_)
         self._goal_fields: dict[int, npt.NDArray[np.float64]] = {}
         self._goal_plan = self.plan
         xy = np.ascontiguousarray(self.grid.xy_m, dtype=np.float64)
@@ -341,21 +368,31 @@ class RobustBayesNavigator(BayesNavigator):
         super().observe(result, rng)
         if self._search_radius_m is not None:
             self._mark_searched(x0, y0, result)
+        if self._info_read is not None:
+            points = self.grid.xy_m[self._info_tables()[0]]
+            near = self._near_leg(x0, y0, result, points, self.params.info_read_m)
+            self._info_read |= near
 
     def _mark_searched(self, x0: float, y0: float, r: EpochResult) -> None:
-        """Mark the hypotheses within ``_search_radius_m`` of the leg's samples [m] (the
-        segment from its first sample to where it ended: every sample lies on it)."""
+        """Mark the hypotheses within ``_search_radius_m`` of the leg's samples [m]."""
+        radius = self._search_radius_m
+        assert radius is not None
+        self._searched |= self._near_leg(x0, y0, r, self.grid.xy_m, radius)
+
+    def _near_leg(
+        self, x0: float, y0: float, r: EpochResult, xy_m: npt.NDArray[np.float64], radius_m: float
+    ) -> npt.NDArray[np.bool_]:
+        """(N,) the points ``xy_m`` [m] within ``radius_m`` of the leg's samples (the segment
+        from its first sample to where it ended: every sample lies on it)."""
         spacing = self.view.step_m / self.view.n_samples
         ux, uy = HEADING_UX[r.heading_flown], HEADING_UY[r.heading_flown]
         first = min(spacing, r.flown_m)
         ax, ay = x0 + first * ux, y0 + first * uy
         length = r.flown_m - first
-        hx, hy = self.grid.xy_m[:, 0], self.grid.xy_m[:, 1]
+        hx, hy = xy_m[:, 0], xy_m[:, 1]
         along = np.clip((hx - ax) * ux + (hy - ay) * uy, 0.0, length)
         d2 = (hx - ax - along * ux) ** 2 + (hy - ay - along * uy) ** 2
-        radius = self._search_radius_m
-        assert radius is not None
-        self._searched |= d2 <= radius * radius
+        return np.asarray(d2 <= radius_m * radius_m)
 
     def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """(ny·nx,) the field the planner descends [m].
@@ -370,7 +407,7 @@ class RobustBayesNavigator(BayesNavigator):
         params = self.params
         if params.planner == "map":
             return super().goal_field(rng)
-        if params.planner == "commit":
+        if params.planner in ("commit", "info"):
             return self._commit_field()
         stale = self.epochs - self._field_epoch >= params.resample_epochs
         if self._field is None or stale or self._field_plan is not self.plan:
@@ -407,6 +444,12 @@ class RobustBayesNavigator(BayesNavigator):
         found = self._disc @ p  # (K,) mass within the goal radius
         graph = free_cell_graph(self.plan)
         here = self._distance_from(self._cell_at(self.x_m, self.y_m), graph)
+        if params.planner == "info" and self.map_known and not found.max() >= params.info_mass:
+            point = self._info_point(p, here)
+            if point is not None:
+                self._goal = None
+                return self._distance_from(point, graph)
+        self._info_goal = None
         score = found / (here[self.grid.cell_index] + params.travel_offset_m)
         best = int(np.argmax(score))
         goal = self._goal
@@ -416,6 +459,108 @@ class RobustBayesNavigator(BayesNavigator):
             goal = best
         self._goal = goal
         return self._distance_from(int(self.grid.cell_index[goal]), graph)
+
+    def _info_point(self, p: npt.NDArray[np.float64], here: npt.NDArray[np.float64]) -> int | None:
+        """The cell of the reading point to fly to in the information phase, or None (every
+        point read, or none informative).
+
+        Score of a reading point q not yet read: I(q) / (D(q) + D0), I the information a
+        reading there would give on the source's position (``information``), D the geodesic
+        distance from the UAV, D0 = ``travel_offset_m``: information per metre of flight. Kept,
+        as the committed goal is, until another point scores ``switch_ratio`` times more or it
+        is read (flown within ``info_read_m``).
+        """
+        params = self.params
+        points = self._info_tables()[0]
+        assert self._info_read is not None
+        open_points = ~self._info_read
+        if not open_points.any():
+            return None
+        info = self.information(p)
+        dist = here[self.grid.cell_index[points]]
+        score = np.where(open_points, info / (dist + params.travel_offset_m), 0.0)
+        best = int(np.argmax(score))
+        if not score[best] > 0.0:
+            return None
+        goal = self._info_goal
+        if goal is not None and not open_points[goal]:
+            goal = None
+        if goal is None or not score[best] <= params.switch_ratio * score[goal]:
+            goal = best
+        self._info_goal = goal
+        return int(self.grid.cell_index[points[goal]])
+
+    def information(self, p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """(Q,) mutual information [nats] between a reading at each reading point and the
+        source's position under the posterior ``p`` (after ``log_posterior``, whose per-triple
+        terms pick each hypothesis's most likely triple; ``candidate_information``).
+
+        Each hypothesis predicts with its most likely (n_LOS, n, L_w) and its P0 estimate
+        (S1/S0 clipped to the prior range); the reading's spread σ² = σ_s² + σ_f² + σ_model²
+        + the posterior mean of var(P0) (a point away from the track: its shadowing
+        uncorrelated with the readings so far)."""
+        params = self.params
+        points, log_dist, walls = self._info_tables()
+        keep = np.flatnonzero(p > INFO_PRUNE * p.max())
+        triple = np.argmax(self._scratch[keep], axis=1)
+        s0 = self.s0[keep, triple]
+        s1 = self.s1[keep, triple]
+        lo, hi = params.p0_range_dbm
+        prior_var = (hi - lo) ** 2 / 12.0
+        seen = s0 > 0.0
+        p0 = np.where(seen, np.clip(s1 / np.where(seen, s0, 1.0), lo, hi), 0.5 * (lo + hi))
+        var_p0 = np.where(seen, np.minimum(1.0 / np.where(seen, s0, 1.0), prior_var), prior_var)
+        n_nlos = self._exp_values[self._nlos_row[triple]]
+        los_row = self._los_row[triple]
+        n_los = np.where(los_row >= 0, self._exp_values[np.maximum(los_row, 0)], n_nlos)
+        weight = p[keep] / p[keep].sum()
+        view = self.view
+        n_eff = min(float(view.n_samples), 1.0 + view.step_m / self.decorrelation_m)
+        _, fade_sd = fade_stats_db(view.channel, n_eff)
+        sigma2 = params.shadowing_db**2 + fade_sd**2 + params.model_sigma_db**2
+        sigma2 += float(weight @ var_p0)
+        out = np.empty(points.shape[0])
+        candidate_information(
+            np.ascontiguousarray(weight), np.ascontiguousarray(p0), np.ascontiguousarray(n_nlos),
+            np.ascontiguousarray(n_los), np.ascontiguousarray(self._wall_row[triple]),
+            keep.astype(np.int64), log_dist, walls, math.sqrt(sigma2), out,
+        )  # fmt: skip
+        return out
+
+    def _info_tables(
+        self,
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float32], npt.NDArray[np.uint16]]:
+        """The reading points (one hypothesis per ``info_spacing_m`` square: the one nearest
+        its centre) with log10(max(d, 1 m)/d_ref) and the walls crossed from each to every
+        hypothesis; computed once per plan and shared by a process's navigators."""
+        params = self.params
+        key = (self._plan_key, params.info_spacing_m, params.reference_m)
+        tables = INFO_TABLES.get(key)
+        if tables is None:
+            xy = self.grid.xy_m
+            spacing = params.info_spacing_m
+            block = np.floor(xy / spacing)
+            off = np.hypot(*((xy - (block + 0.5) * spacing).T))
+            order = np.lexsort((off, block[:, 0], block[:, 1]))
+            first = np.ones(order.shape[0], dtype=np.bool_)
+            sorted_block = block[order]
+            first[1:] = np.any(sorted_block[1:] != sorted_block[:-1], axis=1)
+            points = np.sort(order[first]).astype(np.int64)
+            d2 = (xy[points, :1] - xy[None, :, 0]) ** 2 + (xy[points, 1:] - xy[None, :, 1]) ** 2
+            log_dist = (
+                0.5 * np.log10(np.maximum(d2, 1.0)) - math.log10(params.reference_m)
+            ).astype(np.float32)
+            walls = np.empty((points.shape[0], xy.shape[0]), dtype=np.uint16)
+            materials = self.walls.astype(np.uint8)
+            for i, k in enumerate(points):
+                walls[i] = walls_to_points(
+                    materials, self.view.cell_m, xy[k, 0], xy[k, 1], self._hxk, self._hyk
+                )
+            tables = (points, log_dist, walls)
+            if len(INFO_TABLES) >= INFO_TABLES_SIZE:
+                INFO_TABLES.clear()
+            INFO_TABLES[key] = tables
+        return tables
 
     def _distance_from(self, cell: int, graph: sparse.csr_array) -> npt.NDArray[np.float64]:
         """(ny·nx,) geodesic distance from ``cell`` [m] (one Dijkstra, remembered per cell
