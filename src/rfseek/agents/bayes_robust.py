@@ -54,7 +54,17 @@ cell (with the map: shared by a process's navigators on the same plan).
   sample (NaN in ``samples_dbm``) says "below S" (``fold_censored``); an epoch with none
   received adds only that term, a partial one its received samples' reading as well.
 
-Planning (``planner = "commit"``): neither towards the MAP hypothesis, which under model
+Planning (``planner = "info"``, the default): while the posterior is spread — no goal disc
+holds ``info_mass`` of it — the UAV flies to look, not to a guess: to the reading point (a
+lattice of ``info_spacing_m``) of most information per metre, I(q) / (D(q) + D0), I(q) the
+mutual information between a reading at q and the source's position under the posterior
+(each hypothesis predicting with its own P0 and most likely triple; ``information``), a
+point read once flown within ``info_read_m`` (its shadowing is then known) and never chosen
+again. From a corridor crossing the level tells apart the hypotheses in line of sight down
+both corridors from those behind walls, which the readings along one aisle cannot. Once a
+disc holds ``info_mass``, the committed goal below flies (``commit``).
+
+Committed goal (``planner = "commit"``): neither towards the MAP hypothesis, which under model
 mismatch is for most of the flight a wrong one near the UAV, nor down the posterior's expected
 distance, whose minimum lies *between* two modes (the UAV hovered there): it commits to a goal,
 the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass within
