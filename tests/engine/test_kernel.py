@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
+import numba as nb
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rfseek.agents import make_agent
+from rfseek.draws import draw_index
 from rfseek.engine import LOG_COLUMNS, EpisodeSpec, epoch, run_one
 from rfseek.engine.kernel import HEADING_UX, HEADING_UY, resolve_heading
 from rfseek.radio import Channel, Fading
@@ -246,3 +251,59 @@ def test_closest_sample_d2_matches_every_sample(
     brute = float(np.min(dx * dx + dy * dy))
     got = closest_sample_d2(p, x, y, HEADING_UX[a], HEADING_UY[a], flown)
     assert got == pytest.approx(brute, rel=1e-12, abs=1e-9)
+
+
+@nb.njit(cache=False)
+def _draw_indices(rng: np.random.Generator, n: int, count: int) -> np.ndarray:
+    out = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        out[i] = draw_index(rng, n)
+    return out
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 8, 1000, 2**31 + 5])
+def test_draw_index_is_the_generators_integers_draw(n: int) -> None:
+    compiled, reference = np.random.default_rng(11), np.random.default_rng(11)
+    got = _draw_indices(compiled, n, 2000)
+    want = np.array([reference.integers(0, n) for _ in range(2000)])
+    assert np.array_equal(got, want)
+    assert compiled.random() == reference.random()  # the stream is left in the same place
+    assert draw_index(np.random.default_rng(3), n) == np.random.default_rng(3).integers(0, n)
+
+
+_NRT_LEAK_CHECK = """
+import numpy as np
+from numba.core.runtime import rtsys
+from rfseek.agents import make_agent
+from rfseek.engine import EpisodeSpec, run_batch
+from rfseek.engine.batch import episode_rng
+from rfseek.engine.kernel import run_episode
+from rfseek.world import builtin_map
+import sys
+spec = EpisodeSpec(plan=builtin_map("toy"), agent=make_agent("q-varying"), t_max_s=200.0)
+run_batch(spec, 2, 0, workers=1)
+params = spec.kernel_params()
+table, site = spec.draw_channel(episode_rng(0, 0))
+q, log, samples = np.zeros((10, 8)), np.empty((0, 11)), np.empty(0)
+refs = [sys.getrefcount(a) for a in (table, q, params.walls, params.pathloss_lines)]
+before = rtsys.get_allocation_stats()
+for i in range(40):
+    run_episode(params, table, site, episode_rng(0, i), q, log, samples)
+after = rtsys.get_allocation_stats()
+assert refs == [sys.getrefcount(a) for a in (table, q, params.walls, params.pathloss_lines)]
+print(after.alloc - before.alloc, after.free - before.free, after.mi_alloc - before.mi_alloc,
+      after.mi_free - before.mi_free)
+"""
+
+
+def test_run_episode_frees_every_allocation_and_keeps_reference_counts() -> None:
+    # The epoch's kernels run without numba's reference counting (``_nrt=False``): a function
+    # returning an array into them, or an allocation inside them, would leak or free early.
+    env = dict(os.environ, NUMBA_NRT_STATS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", _NRT_LEAK_CHECK], env=env, capture_output=True, text=True,
+        check=True,
+    )  # fmt: skip
+    alloc, free, mi_alloc, mi_free = map(int, out.stdout.split())
+    assert alloc == free and mi_alloc == mi_free
+    assert mi_alloc >= 40  # one rotor scratch per episode, freed at its end

@@ -18,6 +18,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
+from rfseek.draws import draw_index
 from rfseek.errors import ConfigError, check_choice, check_finite
 
 N_ACTIONS = 8
@@ -111,7 +112,7 @@ class TabularAgent:
         return np.asarray(self.state_edges_dbm, dtype=np.float64)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def rss_state(p_dbm: float, edges: npt.NDArray[np.float64]) -> int:
     """0-based Table 1 state of an averaged RSS [dBm]: 0 iff P̄ > edges[0]; boundaries go up."""
     if p_dbm > edges[0]:
@@ -123,7 +124,7 @@ def rss_state(p_dbm: float, edges: npt.NDArray[np.float64]) -> int:
     return s
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def greedy_action(q_row: npt.NDArray[np.float64], rng: np.random.Generator) -> int:
     """argmax of one Q-table row, ties broken uniformly at random."""
     best = q_row[0]
@@ -134,7 +135,7 @@ def greedy_action(q_row: npt.NDArray[np.float64], rng: np.random.Generator) -> i
     for a in range(q_row.shape[0]):
         if q_row[a] == best:
             count += 1
-    pick = rng.integers(0, count) if count > 1 else 0
+    pick = draw_index(rng, count)
     for a in range(q_row.shape[0]):
         if q_row[a] == best:
             if pick == 0:
@@ -143,15 +144,15 @@ def greedy_action(q_row: npt.NDArray[np.float64], rng: np.random.Generator) -> i
     return 0  # unreachable
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def epsilon_greedy(q_row: npt.NDArray[np.float64], epsilon: float, rng: np.random.Generator) -> int:
     """ε-greedy: a uniform heading with probability ε, else the greedy one."""
     if rng.random() < epsilon:
-        return int(rng.integers(0, q_row.shape[0]))
+        return draw_index(rng, q_row.shape[0])
     return greedy_action(q_row, rng)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def q_update(
     q: npt.NDArray[np.float64],
     s: int,

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
+from rfseek.draws import draw_index
 from rfseek.radio.sensing import Sensor, rotor_scratch, sense_window
 from rfseek.radio.site import Site
 from rfseek.world.geometry import (
@@ -140,7 +141,7 @@ def episode_scratch(table: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return rotor_scratch(table.shape[1], N_HEADINGS)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
 ) -> tuple[int, float, int]:
@@ -168,7 +169,7 @@ def resolve_heading(
         for b in range(N_HEADINGS):
             if not (tried >> b) & 1:
                 left += 1
-        pick = rng.integers(0, left)
+        pick = draw_index(rng, left)
         for b in range(N_HEADINGS):
             if not (tried >> b) & 1:
                 if pick == 0:
@@ -184,7 +185,7 @@ def resolve_heading(
     return chosen, max(0.0, min(length, reach - p.stop_margin_m)), redraws
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def epoch(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -221,7 +222,7 @@ def epoch(
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def closest_sample_d2(
     p: EpisodeParams, x: float, y: float, ux: float, uy: float, flown: float
 ) -> float:
@@ -251,7 +252,7 @@ def closest_sample_d2(
     return best
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     """Termination (success): s = 1 (paper) or a sample within r_v of the source."""
     if p.success_rule == SUCCESS_STATE:
@@ -259,7 +260,7 @@ def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     return min_d2 <= p.success_radius_m * p.success_radius_m
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -290,7 +291,7 @@ def step(
     return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def first_step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -304,7 +305,7 @@ def first_step(
     Returns (heading chosen, x' [m], y' [m], heading flown, metres flown, re-draws,
     P̄ [dBm], t' [s], state s (0-based), terminated, truncated).
     """
-    chosen = int(rng.integers(0, N_HEADINGS))
+    chosen = draw_index(rng, N_HEADINGS)
     x1, y1, a, flown, redraws, mean, t1, s, _, terminated, truncated = step(
         p,
         table,
@@ -321,7 +322,7 @@ def first_step(
     return chosen, x1, y1, a, flown, redraws, mean, t1, s, terminated, truncated
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def _log_epoch(
     log: npt.NDArray[np.float64],
     k: int,
@@ -371,8 +372,22 @@ def run_episode(
     order; not terminated means truncated at T_max. The s = 1 time is only recorded: under
     the paper's rule it is the success time, under the radius rule the paper's event.
     """
+    return _episode_loop(p, table, site, rng, q, log, samples_out, episode_scratch(table))
+
+
+@nb.njit(cache=True, nogil=True, _nrt=False)
+def _episode_loop(
+    p: EpisodeParams,
+    table: npt.NDArray[np.float64],
+    site: Site | None,
+    rng: np.random.Generator,
+    q: npt.NDArray[np.float64],
+    log: npt.NDArray[np.float64],
+    samples_out: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.float64],
+) -> tuple[float, bool, int, float, int, float, float]:
+    """``run_episode``'s loop, on the episode's sensor ``scratch``."""
     n = p.n_samples
-    scratch = episode_scratch(table)
     first, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
         p, table, site, rng, scratch, samples_out[0:n]
     )
@@ -386,7 +401,7 @@ def run_episode(
         if p.agent_kind == KIND_Q:
             chosen = epsilon_greedy(q[row], p.epsilon, rng)
         else:
-            chosen = int(rng.integers(0, N_HEADINGS))
+            chosen = draw_index(rng, N_HEADINGS)
         offset = epochs * n
         x, y, a, flown, redraws, mean, t, s_next, reward, terminated, truncated = step(
             p,

@@ -24,6 +24,7 @@ given arrival angle) and ``iid`` (independent complex Gaussian per sample, for f
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Callable
@@ -125,30 +126,47 @@ class Fading:
         return speed_mps * self.carrier_hz / SPEED_OF_LIGHT_MPS
 
     def draw(self, rng: np.random.Generator) -> FadingField:
-        """One realisation of the channel, drawn from ``rng`` (one per episode)."""
+        """One realisation of the channel, drawn from ``rng`` (one per episode).
+
+        ``sos``: N arrival angles α_n = (2πn + u_n)/N and phases φ_n, u and φ uniform on
+        [−π, π) (u first), amplitudes √(1/(N(K + 1))); then, for K > 0, the LOS wave
+        (√(K/(K + 1)), the LOS angle, a uniform phase). Written into the table in place:
+        the per-episode cost is NumPy's call overhead, so it makes few calls."""
         k = self.wavenumber_rad_per_m
-        los_power = self.k_factor / (self.k_factor + 1.0)
-        diffuse_power = 1.0 / (self.k_factor + 1.0)
-        waves: list[npt.NDArray[np.float64]] = []
-        if self.generator == "sos":
-            n = int(self.n_sinusoids)
+        n = int(self.n_sinusoids) if self.generator == "sos" else 0
+        los = self.k_factor > 0.0
+        table = np.empty((4, n + 1 if los else n))
+        if n:
             u = rng.uniform(-math.pi, math.pi, size=n)
             phi = rng.uniform(-math.pi, math.pi, size=n)
-            alpha = (2.0 * math.pi * np.arange(1, n + 1) + u) / n
-            amp = np.full(n, math.sqrt(diffuse_power / n))
-            waves.append(np.stack([amp, k * np.cos(alpha), k * np.sin(alpha), phi]))
-        if self.k_factor > 0.0:
+            alpha = _wave_grid(n) + u
+            alpha /= n
+            table[AMP, :n] = math.sqrt(1.0 / (self.k_factor + 1.0) / n)
+            kx, ky = table[KX, :n], table[KY, :n]
+            np.cos(alpha, out=kx)
+            kx *= k
+            np.sin(alpha, out=ky)
+            ky *= k
+            table[PHASE, :n] = phi
+        if los:
             phi0 = rng.uniform(-math.pi, math.pi)
             a0 = self.los_angle_rad
-            los = [math.sqrt(los_power), k * math.cos(a0), k * math.sin(a0), phi0]
-            waves.append(np.array(los, dtype=np.float64).reshape(4, 1))
-        table = np.concatenate(waves, axis=1) if waves else np.zeros((4, 0))
+            table[:, n] = (math.sqrt(self.k_factor / (self.k_factor + 1.0)), k * math.cos(a0),
+                           k * math.sin(a0), phi0)  # fmt: skip
         return FadingField(
-            table=np.ascontiguousarray(table, dtype=np.float64),
+            table=table,
             iid_sigma=self.iid_sigma,
             generator=self.generator,
             temporal=self.domain == "temporal",
         )
+
+
+@functools.lru_cache(maxsize=8)
+def _wave_grid(n: int) -> npt.NDArray[np.float64]:
+    """2π·(1, 2, …, n), the sos angles' grid (read-only, cached per N)."""
+    grid = 2.0 * math.pi * np.arange(1, n + 1)
+    grid.setflags(write=False)
+    return grid
 
 
 @dataclass(frozen=True)
@@ -233,7 +251,7 @@ def _sincos(theta: float) -> tuple[float, float]:
     return sin_q * (1.0 - 2.0 * ((q >> 1) & 1)), cos_q * (1.0 - 2.0 * (((q + 1) >> 1) & 1))
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def _plane_waves(
     table: npt.NDArray[np.float64],
     ex: float,
@@ -259,7 +277,7 @@ def _plane_waves(
         out_im[m] = a * s
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def anchor_phasors(
     table: npt.NDArray[np.float64],
     ex: float,
@@ -271,7 +289,7 @@ def anchor_phasors(
     _plane_waves(table, ex, ey, True, re, im, True)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def step_rotors(
     table: npt.NDArray[np.float64],
     edx: float,
@@ -347,7 +365,7 @@ def _rotate_wave(
     return na, nb_
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def rotate_and_sum(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -403,7 +421,7 @@ def rotate_and_sum(
     return sr, si
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def rotate_and_power(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -415,7 +433,7 @@ def rotate_and_power(
     return fma(si, si, sr * sr)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> float:
     """|Σ phasors|² without advancing them."""
     sr = 0.0

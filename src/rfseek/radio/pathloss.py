@@ -104,7 +104,7 @@ class PathLoss:
         return np.asarray(loss, dtype=np.float64)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def pathloss_db_from_d2(lines: npt.NDArray[np.float64], d2_m2: float) -> float:
     """Path loss [dB] at squared distance d² [m²]; ``lines`` from ``PathLoss.lines``."""
     log_d2 = math.log10(max(d2_m2, lines[4]))

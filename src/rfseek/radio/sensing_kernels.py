@@ -90,25 +90,26 @@ def rotor_scratch(n_waves: int, n_headings: int) -> npt.NDArray[np.float64]:
     return scratch
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def _window_rotors(
     table: npt.NDArray[np.float64],
     scratch: npt.NDArray[np.float64],
     slot: int,
     edx: float,
     edy: float,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """The rotors of step (edx, edy): from the cache slot (filled on first use), or computed
-    into scratch rows 2, 3 without a slot (``NO_ROTOR_SLOT``, or a scratch without a cache)."""
+) -> int:
+    """The scratch row r of the rotors of step (edx, edy) (re in row r, im in r + 1): the
+    cache slot's (filled on first use), or rows 2, 3, computed afresh, without a slot
+    (``NO_ROTOR_SLOT``, or a scratch without a cache). A row index, not the rows: a
+    function that returns arrays must count references."""
     n_slots = (scratch.shape[0] - PHASOR_ROWS) // 2
     if slot < 0 or slot >= n_slots or scratch.shape[1] == 0:
         step_rotors(table, edx, edy, scratch[2], scratch[3])
-        return scratch[2], scratch[3]
-    rot_re = scratch[PHASOR_ROWS + 2 * slot]
-    rot_im = scratch[PHASOR_ROWS + 2 * slot + 1]
-    if math.isnan(rot_re[0]):
-        step_rotors(table, edx, edy, rot_re, rot_im)
-    return rot_re, rot_im
+        return 2
+    row = PHASOR_ROWS + 2 * slot
+    if math.isnan(scratch[row, 0]):
+        step_rotors(table, edx, edy, scratch[row], scratch[row + 1])
+    return row
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -174,7 +175,7 @@ def _leg_sums(
     return n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def iid_power(
     iid_sigma: float,
     rng: np.random.Generator,
@@ -193,7 +194,7 @@ def iid_power(
     return sr * sr + si * si
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -508,7 +509,7 @@ def _sense_leg_site(
     return acc, x, y, n
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, _nrt=False)
 def sense_window(
     sensor: Sensor,
     table: npt.NDArray[np.float64],
@@ -561,7 +562,8 @@ def sense_window(
         hdx, hdy = 0.0, 0.0
         slot = heading if heading < hover_slot else NO_ROTOR_SLOT  # never the hover's slot
     anchor_phasors(table, ex, ey, re, im)
-    rot_re, rot_im = _window_rotors(table, scratch, slot, edx, edy)
+    row = _window_rotors(table, scratch, slot, edx, edy)
+    rot_re, rot_im = scratch[row], scratch[row + 1]
     if site is not None:
         acc, x, y, received = _sense_leg_site(
             lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
@@ -582,9 +584,10 @@ def sense_window(
             anchor_phasors(table, speed_mps * (t0_s + n_move * dt), 0.0, re, im)
         else:
             anchor_phasors(table, x_stop, y_stop, re, im)
-        rot_re, rot_im = _window_rotors(
+        row = _window_rotors(
             table, scratch, hover_slot if heading >= 0 else NO_ROTOR_SLOT, hdx, hdy
         )
+        rot_re, rot_im = scratch[row], scratch[row + 1]
         if site is not None:
             acc2, _, _, received2 = _sense_leg_site(
                 lines, p_tx_dbm, generator, iid_sigma, rng, site, re, im, rot_re, rot_im,
