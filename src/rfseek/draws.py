@@ -19,12 +19,12 @@ def draw_index(rng: np.random.Generator, n: int) -> int:
 
 
 @overload(draw_index)
-def _draw_index_compiled(rng, n):  # type: ignore[no-untyped-def]
+def _draw_index_compiled(rng, n):
     """The compiled ``draw_index``: numba's own ``integers`` path for int64 without its array
     (``random_bounded_uint64_fill`` with size 1: no draw for one value, else Lemire's bounded
     32-bit draw), so the stream is consumed exactly as ``rng.integers(0, n)`` consumes it."""
 
-    def impl(rng, n):  # type: ignore[no-untyped-def]
+    def impl(rng, n):
         if n <= 1:
             return np.int64(0)
         return np.int64(buffered_bounded_lemire_uint32(rng.bit_generator, n - 1))

@@ -10,6 +10,14 @@ environments all step through these two.
 
 With ``NUMBA_DISABLE_JIT=1`` all of this runs as plain Python on the same Generator draws:
 the readable reference.
+
+The epoch's kernels here, and the sensing, geometry and learner kernels they call, are
+compiled with numba's ``_nrt=False``: no reference counting of their array arguments (an
+atomic increment and decrement per array and call otherwise, the larger part of an epoch's
+overhead). Such a kernel must neither allocate nor return an array (the caller would free
+it early or never): ``run_episode`` allocates the episode's scratch and hands it to
+``_episode_loop``, and random integers come from ``rfseek.draws.draw_index`` (numba's
+``Generator.integers`` allocates an array per draw).
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
+from rfseek._compiled import uncounted
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
 from rfseek.draws import draw_index
 from rfseek.radio.sensing import Sensor, rotor_scratch, sense_window
@@ -141,7 +150,7 @@ def episode_scratch(table: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return rotor_scratch(table.shape[1], N_HEADINGS)
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
 ) -> tuple[int, float, int]:
@@ -185,7 +194,7 @@ def resolve_heading(
     return chosen, max(0.0, min(length, reach - p.stop_margin_m)), redraws
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def epoch(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -222,7 +231,7 @@ def epoch(
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def closest_sample_d2(
     p: EpisodeParams, x: float, y: float, ux: float, uy: float, flown: float
 ) -> float:
@@ -252,7 +261,7 @@ def closest_sample_d2(
     return best
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     """Termination (success): s = 1 (paper) or a sample within r_v of the source."""
     if p.success_rule == SUCCESS_STATE:
@@ -260,7 +269,7 @@ def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     return min_d2 <= p.success_radius_m * p.success_radius_m
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -291,7 +300,7 @@ def step(
     return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def first_step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -322,7 +331,7 @@ def first_step(
     return chosen, x1, y1, a, flown, redraws, mean, t1, s, terminated, truncated
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def _log_epoch(
     log: npt.NDArray[np.float64],
     k: int,
@@ -375,7 +384,7 @@ def run_episode(
     return _episode_loop(p, table, site, rng, q, log, samples_out, episode_scratch(table))
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def _episode_loop(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],

@@ -40,6 +40,7 @@ from numba.core import config as nb_config
 from numba.core import types as nb_types
 from numba.extending import intrinsic
 
+from rfseek._compiled import uncounted
 from rfseek.errors import ConfigError, check_choice, check_finite, check_nonnegative
 from rfseek.errors import check_positive as _check_positive
 
@@ -164,7 +165,7 @@ class Fading:
 @functools.lru_cache(maxsize=8)
 def _wave_grid(n: int) -> npt.NDArray[np.float64]:
     """2π·(1, 2, …, n), the sos angles' grid (read-only, cached per N)."""
-    grid = 2.0 * math.pi * np.arange(1, n + 1)
+    grid: npt.NDArray[np.float64] = 2.0 * math.pi * np.arange(1, n + 1, dtype=np.float64)
     grid.setflags(write=False)
     return grid
 
@@ -251,7 +252,7 @@ def _sincos(theta: float) -> tuple[float, float]:
     return sin_q * (1.0 - 2.0 * ((q >> 1) & 1)), cos_q * (1.0 - 2.0 * (((q + 1) >> 1) & 1))
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def _plane_waves(
     table: npt.NDArray[np.float64],
     ex: float,
@@ -277,7 +278,7 @@ def _plane_waves(
         out_im[m] = a * s
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def anchor_phasors(
     table: npt.NDArray[np.float64],
     ex: float,
@@ -289,7 +290,7 @@ def anchor_phasors(
     _plane_waves(table, ex, ey, True, re, im, True)
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def step_rotors(
     table: npt.NDArray[np.float64],
     edx: float,
@@ -365,7 +366,7 @@ def _rotate_wave(
     return na, nb_
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def rotate_and_sum(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -421,7 +422,7 @@ def rotate_and_sum(
     return sr, si
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def rotate_and_power(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -433,7 +434,7 @@ def rotate_and_power(
     return fma(si, si, sr * sr)
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> float:
     """|Σ phasors|² without advancing them."""
     sr = 0.0

@@ -21,10 +21,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 import numpy.typing as npt
 
+from rfseek._compiled import uncounted
 from rfseek.errors import ConfigError, check_choice, check_finite, check_positive
 
 from .constants import INDOOR_MODELS, PATHLOSS_MODELS, SPEED_OF_LIGHT_MPS
@@ -104,7 +104,7 @@ class PathLoss:
         return np.asarray(loss, dtype=np.float64)
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def pathloss_db_from_d2(lines: npt.NDArray[np.float64], d2_m2: float) -> float:
     """Path loss [dB] at squared distance d² [m²]; ``lines`` from ``PathLoss.lines``."""
     log_d2 = math.log10(max(d2_m2, lines[4]))

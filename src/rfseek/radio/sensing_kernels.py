@@ -16,6 +16,8 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
+from rfseek._compiled import uncounted
+
 from .fading import (
     FUSED,
     FUSED_LOS_WAVES,
@@ -90,7 +92,7 @@ def rotor_scratch(n_waves: int, n_headings: int) -> npt.NDArray[np.float64]:
     return scratch
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def _window_rotors(
     table: npt.NDArray[np.float64],
     scratch: npt.NDArray[np.float64],
@@ -175,7 +177,7 @@ def _leg_sums(
     return n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def iid_power(
     iid_sigma: float,
     rng: np.random.Generator,
@@ -194,7 +196,7 @@ def iid_power(
     return sr * sr + si * si
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -509,7 +511,7 @@ def _sense_leg_site(
     return acc, x, y, n
 
 
-@nb.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def sense_window(
     sensor: Sensor,
     table: npt.NDArray[np.float64],

@@ -26,6 +26,8 @@ import math
 import numba
 import numpy as np
 
+from rfseek._compiled import uncounted
+
 __all__ = [
     "HEADING_UX",
     "HEADING_UY",
@@ -45,7 +47,7 @@ HEADING_UX = np.array([1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG, 0.0, _DIAG])
 HEADING_UY = np.array([0.0, _DIAG, 1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG])
 
 
-@numba.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def segment_blocked(
     walls: np.ndarray, cell_m: float, x0: float, y0: float, x1: float, y1: float
 ) -> bool:
@@ -109,7 +111,7 @@ def point_free(walls: np.ndarray, cell_m: float, x: float, y: float) -> bool:
     return not segment_blocked(walls, cell_m, x, y, x, y)
 
 
-@numba.njit(cache=True, nogil=True, _nrt=False)
+@uncounted
 def free_distance(
     walls: np.ndarray,
     cell_m: float,
