@@ -1,4 +1,4 @@
-"""``integers_below``: numba's and NumPy's ``rng.integers(0, n)``, draw for draw."""
+"""``rfseek.draws.draw_index`` as the planner draws it: ``rng.integers(0, n)``, draw for draw."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek.agents._draws import integers_below
+from rfseek.draws import draw_index
 
 
 @nb.njit(cache=True)
@@ -17,13 +17,13 @@ def _mixed(rng: np.random.Generator, n: int, below: bool) -> npt.NDArray[np.int6
         if i % 3 == 0:
             out[i] = np.int64(rng.random() * 2**40)
         elif below:
-            out[i] = integers_below(rng, 1 + i % 13)
+            out[i] = draw_index(rng, 1 + i % 13)
         else:
             out[i] = rng.integers(0, 1 + i % 13)
     return out
 
 
-def test_integers_below_matches_rng_integers_in_numba_and_numpy() -> None:
+def test_draw_index_matches_rng_integers_in_numba_and_numpy() -> None:
     fast = _mixed(np.random.default_rng(3), 30_000, True)
     numba_own = _mixed(np.random.default_rng(3), 30_000, False)
     rng = np.random.default_rng(3)
@@ -36,7 +36,7 @@ def test_integers_below_matches_rng_integers_in_numba_and_numpy() -> None:
     assert set(fast[1::3]) == set(range(13))  # every value of the widest bound is drawn
 
 
-def test_integers_below_one_draws_nothing() -> None:
+def test_draw_index_one_draws_nothing() -> None:
     rng, fresh = np.random.default_rng(9), np.random.default_rng(9)
-    assert integers_below(rng, 1) == 0
+    assert draw_index(rng, 1) == 0
     assert rng.random() == fresh.random()

@@ -8,7 +8,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from ._draws import integers_below
+from rfseek.draws import draw_index
 
 ZERO, ONE = np.uint64(0), np.uint64(1)
 
@@ -81,7 +81,7 @@ def uct_plan_with(
     ``uct_plan_reference``, bit for bit, in less time.
 
     What differs is bookkeeping only: counts are integers in flat arrays, the untried draw
-    skips numba's one-element array (``integers_below``), and with one state (``texplore``)
+    skips numba's one-element array (``draw_index``), and with one state (``texplore``)
     the rollouts after the first ``A`` — by then every action of every depth is tried, so
     they draw nothing but the transition's uniform, whose value one state does not need —
     run depth by depth along diagonals (``_one_state_rollouts``): the same updates of each
@@ -151,7 +151,7 @@ def _rollouts(
                     untried += 1
             chosen = ZERO
             if untried > 0:  # the pick-th untried action, drawn
-                pick = integers_below(rng, untried)
+                pick = draw_index(rng, untried)
                 for a in range(n_actions):
                     if counts[base + np.uint64(a)] == ZERO:
                         if pick == 0:
@@ -234,7 +234,7 @@ def _one_state_first_rollouts(
     for r in range(end):
         n_left = n_actions - r
         for d in range(max_depth):
-            pick = integers_below(rng, n_left)
+            pick = draw_index(rng, n_left)
             row = left[d]
             chosen[d] = row[pick]
             for j in range(pick, n_left - 1):

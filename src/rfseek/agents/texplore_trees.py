@@ -13,7 +13,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from ._draws import integers_below
+from rfseek.draws import draw_index
 
 __all__ = ["N_ACTIONS", "TreeTable", "fit_tree_table"]
 
@@ -99,7 +99,7 @@ def _grow_tree(
             n_try = min(k, max(1, math.ceil(fraction * k)))
             sse = q - t * t / n
             for i in range(n_try):  # partial Fisher–Yates: n_try distinct tests
-                j = i + integers_below(rng, k - i)
+                j = i + draw_index(rng, k - i)
                 tests[i], tests[j] = tests[j], tests[i]
                 v = tests[i]
                 c_in = 0.0

@@ -36,13 +36,13 @@ from rfseek.agents._compiled_bayes import (
     saturation_holds,
     ufunc_loops,
 )
-from rfseek.agents._draws import integers_below
 from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
 from rfseek.agents.gradient import GradientAgent
 from rfseek.agents.texplore import TexploreAgent
 from rfseek.agents.texplore_plan import ucb_table, uct_plan_with
 from rfseek.agents.texplore_trees import N_ACTIONS
 from rfseek.agents.view import NavigatorView
+from rfseek.draws import draw_index
 from rfseek.radio.site import Site
 from rfseek.world.distance import cached_field, free_cells, grid_dijkstra, store_field
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
@@ -221,7 +221,7 @@ def run_texplore_episode(
         for k in range(N_ACTIONS):
             if q[k] >= top:
                 n_best += 1
-        pick = integers_below(rng, n_best)  # none drawn for one best
+        pick = draw_index(rng, n_best)  # none drawn for one best
         for k in range(N_ACTIONS):
             if q[k] >= top:
                 if pick == 0:
