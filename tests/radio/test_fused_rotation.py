@@ -321,26 +321,10 @@ def test_fused_site_leg_matches_the_general_rotation(waves: int, n: int) -> None
         assert len(set((xs / SITE_CELL_M).astype(int) % 2)) == 2
 
 
-@nb.njit(cache=False)
-def _leg_reference(
-    lines: npt.NDArray[np.float64], p_tx_dbm: float, s: npt.NDArray[np.float64],
-    src: tuple[float, float], x: float, y: float, dx: float, dy: float, n: int,
-) -> npt.NDArray[np.float64]:  # fmt: skip
-    """A site-free leg's samples, one rotate_and_power per sample (the general loop)."""
-    out = np.empty(n)
-    for i in range(n):
-        x += dx
-        y += dy
-        power = max(rotate_and_power(s[0], s[1], s[2], s[3]), 1e-30)
-        d2 = (x - src[0]) ** 2 + (y - src[1]) ** 2
-        out[i] = p_tx_dbm - pathloss_db_from_d2(lines, d2) + 10.0 * math.log10(power)
-    return out
-
-
 @pytest.mark.parametrize("n", [1, 7, 8, 13, 100, 403])
 def test_fused_rician_sense_leg_without_site_matches_the_general_rotation(n: int) -> None:
     """sense_leg without a site on the Rician N = 32 table (32 + the LOS wave: the 33-wave
-    kernel's LOS powers) stores what rotate_and_power gives, bit for bit, phasors too."""
+    kernel's LOS powers) stores what the general rotation gives, bit for bit, phasors too."""
     channel = Channel(pathloss=PathLoss(model="3gpp-36.814"))
     lines, p_tx = channel.pathloss.lines, float(channel.p_tx_dbm)
     s = _los_scratch(11, 0.01)
@@ -351,7 +335,9 @@ def test_fused_rician_sense_leg_without_site_matches_the_general_rotation(n: int
         lines, p_tx, 1, 0.0, np.random.default_rng(0), None, s[0], s[1], s[2], s[3], src[0],
         src[1], x0, y0, dx, dy, n, False, out, 0,
     )  # fmt: skip
-    expected = _leg_reference(lines, p_tx, ref, src, x0, y0, dx, dy, n)
+    # The reference: the general rotation per sample; a site with K + 1 = 1 never blocks the
+    # LOS wave (rotate_and_power_los is then rotate_and_power) and adds 0 dB.
+    expected = _site_leg_reference(lines, p_tx, _mixed_site(1.0), ref, src, x0, y0, dx, dy, n)
     np.testing.assert_array_equal(out.view(np.int64), expected.view(np.int64))
     np.testing.assert_array_equal(s.view(np.int64), ref.view(np.int64))
     assert acc == pytest.approx(float(np.sum(out)), abs=1e-9 * n)
