@@ -30,6 +30,35 @@ def test_site_of_the_paper_channel_is_empty() -> None:
     np.testing.assert_array_equal(table, spec.channel.fading.draw(np.random.default_rng(0)).table)
 
 
+def test_site_of_a_rician_channel_is_the_empty_site_with_the_same_episodes() -> None:
+    """A Rician N = 32 table without site terms gets a site that adds nothing (the site
+    sensor's fused 32 + LOS-wave rotation), and every episode is bit for bit what the site-free
+    loop (the general rotation) gives: the kernel fed None instead, same seeds."""
+    from dataclasses import replace as dc_replace
+
+    from rfseek.engine.spec import EpisodeSpec as Spec
+    from rfseek.radio import Fading
+
+    rician = Channel(fading=Fading(k_factor=5.0))
+    spec = EpisodeSpec(plan=ROOMS, agent=make_agent("q-varying"), channel=rician, t_max_s=60.0)
+    assert not spec.site.active and spec.site.rician_fused
+    table, site = spec.draw_channel(np.random.default_rng(0))
+    assert table.shape == (4, 33) and site is not None and not site.active
+    assert site.sensitivity_dbm == -math.inf and site.k_plus_1 == 1.0
+
+    class _SiteFree(Spec):
+        def draw_channel(self, rng):  # type: ignore[no-untyped-def]
+            return super().draw_channel(rng)[0], None
+
+    for average in ("db", "linear"):
+        a = dc_replace(spec, channel=dc_replace(rician, average=average))
+        b = _SiteFree(**{f: getattr(a, f) for f in a.__dataclass_fields__})
+        ra, rb = run_batch(a, 6, 3, workers=1), run_batch(b, 6, 3, workers=1)
+        assert b.draw_channel(np.random.default_rng(0))[1] is None
+        for name in ("time_s", "success", "epochs", "metres_flown", "final_distance_m", "q_tables"):
+            np.testing.assert_array_equal(getattr(ra, name), getattr(rb, name))
+
+
 def test_site_cost231_cell_loss_is_the_wall_term() -> None:
     channel = Channel(pathloss=PathLoss(model="cost231-multiwall"))
     site = build_site(ROOMS, channel)

@@ -30,6 +30,7 @@ import numpy.typing as npt
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel, Fading
 from rfseek.radio.building import DEFAULT_CORR_M
+from rfseek.radio.fading import FUSED, FUSED_WAVES
 from rfseek.radio.propagation import (
     LOS_STATE_CORR_M,
     WALL_MATERIALS,
@@ -128,6 +129,13 @@ class SiteFields:
     sensitivity_dbm: float | None = None
 
     @property
+    def rician_fused(self) -> bool:
+        """The episodes' table is the Rician N = 32 one (32 diffuse waves + the LOS wave, the
+        ``sos`` generator), which the compiled site sensor rotates with the fused kernel."""
+        f = self.fading
+        return FUSED and f.generator == "sos" and f.k_factor > 0.0 and f.n_sinusoids == FUSED_WAVES
+
+    @property
     def active(self) -> bool:
         """True if the site adds anything to the distance path loss and the fading."""
         return bool(
@@ -139,9 +147,13 @@ class SiteFields:
 
         None (the sensor's site-free loop) only without site terms and without a receiver
         sensitivity; a sensitivity alone gives a site that adds nothing but the floor, and
-        draws nothing from ``rng``."""
+        draws nothing from ``rng``. So does a Rician table of N = 32 (``rician_fused``): the
+        site sensor takes it through the fused 32 + LOS-wave rotation, the site-free loop
+        through the general one, with the very same samples (docs/model.md §2.4)."""
         if not self.active:
-            return None if self.sensitivity_dbm is None else no_site(self.sensitivity_dbm)
+            if self.sensitivity_dbm is None and not self.rician_fused:
+                return None
+            return no_site(self.sensitivity_dbm)
         if self.los_draw is not None:
             return self.with_los(self.los_draw.draw(rng)).episode_site(rng)
         floor = -math.inf if self.sensitivity_dbm is None else float(self.sensitivity_dbm)

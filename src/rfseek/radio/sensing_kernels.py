@@ -249,17 +249,12 @@ def sense_leg(
     # Line k = 1, 2: samples on it, Π d² (and its folded log10), or Σ |h|²·(d²)^(−b_k/10);
     # then Π |h|² and its folded log10 (_leg_sums).
     sums = (0, 1.0, 0.0, 0.0, 0, 1.0, 0.0, 0.0, 1.0, 0.0)
-    # The paper's table (32 waves, no LOS), or its Rician form (32 + the LOS wave, which no
-    # site blocks here): the fused rotation, eight samples a call, then one at a time for the
-    # rest; bit for bit rotate_and_power (radio/fading.py).
+    # The paper's table (32 waves, no LOS): the fused rotation, eight samples a call, then one
+    # at a time for the rest; bit for bit rotate_and_power (radio/fading.py).
     fused = FUSED and generator == 1 and re.shape[0] == FUSED_WAVES
-    fused_los = FUSED and generator == 1 and re.shape[0] == FUSED_LOS_WAVES
-    n_fused = n - n % FUSED_STEPS if fused or fused_los else 0
+    n_fused = n - n % FUSED_STEPS if fused else 0
     for i0 in range(0, n_fused, FUSED_STEPS):
-        if fused_los:  # the LOS powers, the first FUSED_STEPS (the blocked ones are unused)
-            powers = rotate33_powers8(re, im, rot_re, rot_im, 1.0)[:FUSED_STEPS]
-        else:
-            powers = rotate32_powers8(re, im, rot_re, rot_im)
+        powers = rotate32_powers8(re, im, rot_re, rot_im)
         for k in range(FUSED_STEPS):
             x += dx
             y += dy
@@ -276,8 +271,6 @@ def sense_leg(
         y += dy
         if fused:
             power = rotate32_power(re, im, rot_re, rot_im)
-        elif fused_los:
-            power = rotate33_powers(re, im, rot_re, rot_im, 1.0)[0]
         elif generator == 0:
             power = 1.0
         else:
