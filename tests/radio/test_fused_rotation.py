@@ -27,7 +27,7 @@ from rfseek.radio.fading import (
 from rfseek.radio.pathloss import pathloss_db_from_d2
 from rfseek.radio.sensing import sense_leg
 from rfseek.radio.sensing_kernels import rotate_and_power_los
-from rfseek.radio.site import NO_GRID, NO_RHO, Site
+from rfseek.radio.site import NO_GRID, NO_RHO, Site, no_site
 
 pytestmark = pytest.mark.skipif(not FUSED, reason="the intrinsics need the JIT")
 
@@ -322,23 +322,28 @@ def test_fused_site_leg_matches_the_general_rotation(waves: int, n: int) -> None
 
 
 @pytest.mark.parametrize("n", [1, 7, 8, 13, 100, 403])
-def test_fused_rician_sense_leg_without_site_matches_the_general_rotation(n: int) -> None:
-    """sense_leg without a site on the Rician N = 32 table (32 + the LOS wave: the 33-wave
-    kernel's LOS powers) stores what the general rotation gives, bit for bit, phasors too."""
+def test_rician_leg_on_the_empty_site_matches_the_site_free_loop(n: int) -> None:
+    """The Rician N = 32 table (32 + the LOS wave) on the empty site (the site sensor's fused
+    33-wave kernel: what the engine gives such a channel, engine/site.py) and without a site
+    (the general rotation) store the same samples, bit for bit, and advance the phasors alike."""
     channel = Channel(pathloss=PathLoss(model="3gpp-36.814"))
     lines, p_tx = channel.pathloss.lines, float(channel.p_tx_dbm)
-    s = _los_scratch(11, 0.01)
-    ref = s.copy()
-    out = np.empty(n)
     x0, y0, dx, dy, src = 3.0, 4.0, 0.006, 0.008, (40.0, -20.0)
-    acc, _, _ = sense_leg(
-        lines, p_tx, 1, 0.0, np.random.default_rng(0), None, s[0], s[1], s[2], s[3], src[0],
-        src[1], x0, y0, dx, dy, n, False, out, 0,
-    )  # fmt: skip
-    # The reference: the general rotation per sample; a site with K + 1 = 1 never blocks the
-    # LOS wave (rotate_and_power_los is then rotate_and_power) and adds 0 dB.
+    runs = []
+    for site in (no_site(), None):
+        s = _los_scratch(11, 0.01)
+        out = np.empty(n)
+        acc, x, y = sense_leg(
+            lines, p_tx, 1, 0.0, np.random.default_rng(0), site, s[0], s[1], s[2], s[3],
+            src[0], src[1], x0, y0, dx, dy, n, False, out, 0,
+        )  # fmt: skip
+        runs.append((out, s, acc, x, y))
+    (out_a, s_a, *end_a), (out_b, s_b, *end_b) = runs
+    np.testing.assert_array_equal(out_a.view(np.int64), out_b.view(np.int64))
+    np.testing.assert_array_equal(s_a.view(np.int64), s_b.view(np.int64))
+    assert end_a == end_b
+    # and both are the general rotation, sample by sample
+    ref = _los_scratch(11, 0.01)
     expected = _site_leg_reference(lines, p_tx, _mixed_site(1.0), ref, src, x0, y0, dx, dy, n)
-    np.testing.assert_array_equal(out.view(np.int64), expected.view(np.int64))
-    np.testing.assert_array_equal(s.view(np.int64), ref.view(np.int64))
-    assert acc == pytest.approx(float(np.sum(out)), abs=1e-9 * n)
-    assert len(set(out.tolist())) == n  # the fading moves
+    np.testing.assert_array_equal(out_a.view(np.int64), expected.view(np.int64))
+    assert len(set(out_a.tolist())) == n  # the fading moves
