@@ -54,26 +54,26 @@ cell (with the map: shared by a process's navigators on the same plan).
   sample (NaN in ``samples_dbm``) says "below S" (``fold_censored``); an epoch with none
   received adds only that term, a partial one its received samples' reading as well.
 
-Planning (``planner = "info"``, the default): while the posterior is spread — no goal disc
-holds ``info_mass`` of it — the UAV flies to look, not to a guess: to the reading point (a
-lattice of ``info_spacing_m``) of most information per metre, I(q) / (D(q) + D0), I(q) the
-mutual information between a reading at q and the source's position under the posterior
-(each hypothesis predicting with its own P0 and most likely triple; ``information``), a
-point read once flown within ``info_read_m`` (its shadowing is then known) and never chosen
-again. From a corridor crossing the level tells apart the hypotheses in line of sight down
-both corridors from those behind walls, which the readings along one aisle cannot. Once a
-disc holds ``info_mass``, the committed goal below flies (``commit``).
+Planning (``planner = "info"``, an option since session 7; not the default, because the
+robustness study's near-room source takes it about twice as long as ``commit``): while the
+posterior is spread — no goal disc holds ``info_mass`` of it — the UAV flies to look, not to a
+guess: to the reading point (a lattice of ``info_spacing_m``) of most information per metre,
+I(q) / (D(q) + D0), I(q) the mutual information between a reading at q and the source's position
+under the posterior (each hypothesis predicting with its own P0 and most likely triple;
+``information``), a point read once flown within ``info_read_m`` (its shadowing is then known)
+and never chosen again. From a corridor crossing the level tells apart the hypotheses in line of
+sight down both corridors from those behind walls, which the readings along one aisle cannot.
+Once a disc holds ``info_mass``, the committed goal below flies (``commit``).
 
-Committed goal (``planner = "commit"``): neither towards the MAP hypothesis, which under model
-mismatch is for most of the flight a wrong one near the UAV, nor down the posterior's expected
-distance, whose minimum lies *between* two modes (the UAV hovered there): it commits to a goal,
-the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass within
-``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 = ``travel_offset_m`` —, and
-keeps it until another scores ``switch_ratio`` times more (``goal_field``). The rest of the
+Committed goal (``planner = "commit"``, the default): neither towards the MAP hypothesis, which
+under model mismatch is for most of the flight a wrong one near the UAV, nor down the
+posterior's expected distance, whose minimum lies *between* two modes (the UAV hovered there):
+it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass
+within ``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 = ``travel_offset_m`` —,
+and keeps it until another scores ``switch_ratio`` times more (``goal_field``). The rest of the
 planner — feasible headings, revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s.
 ``planner = "expected"``: the mean geodesic distance to ``plan_samples`` posterior draws
-re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``bayes``'s.
-"""
+re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``bayes``'s."""
 
 from __future__ import annotations
 
@@ -188,12 +188,12 @@ class RobustBayesAgent:
             ``intercept_range_db`` [m] (*assumed*).
         revisit_block_m: a reading is weighted 1/(1 + k), k the earlier readings whose leg
             middle fell in the same square of this side [m] (*assumed*); 0: off.
-        planner: ``info`` (while the posterior is spread, fly to the reading point of most
-            information per metre, then as ``commit``: ``info_mass``, ``info_spacing_m``,
-            ``info_read_m``), ``commit`` (fly to a committed goal: the most mass found per
-            metre, ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected`` (descend
-            the posterior's expected geodesic distance, estimated from ``plan_samples`` draws
-            re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
+        planner: ``commit`` by default; ``info`` (while the posterior is spread, fly to the reading
+            point of most information per metre, then as ``commit``: ``info_mass``,
+            ``info_spacing_m``, ``info_read_m``), ``commit`` (fly to a committed goal: the most mass
+            found per metre, ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected``
+            (descend the posterior's expected geodesic distance, estimated from ``plan_samples``
+            draws re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
         info_mass: planner ``info``: the information phase lasts while no goal disc holds
             this much posterior mass [-] (*assumed*, tuned on seeds 1–3).
         info_spacing_m: spacing of the lattice of reading points of the information phase [m]
@@ -227,7 +227,7 @@ class RobustBayesAgent:
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     revisit_block_m: float = 2.0
-    planner: str = "info"
+    planner: str = "commit"
     info_mass: float = 0.25
     info_spacing_m: float = 4.0
     info_read_m: float = 3.0
