@@ -368,9 +368,7 @@ def test_robust_info_planner_flies_to_the_most_informative_point_while_spread() 
 def test_robust_info_planner_never_returns_to_a_point_read() -> None:
     """A leg flown within ``info_read_m`` of a reading point reads it (its shadowing is then
     known): it is never a goal again, and with every point read the committed goal flies."""
-    agent = RobustBayesAgent(
-        goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info"
-    )
+    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info")
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
     points = nav._info_tables()[0]
