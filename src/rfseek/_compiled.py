@@ -11,7 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
+import llvmlite.ir as llvm_ir
 import numba as nb
+from numba.core import cgutils
+from numba.core import config as nb_config
+from numba.core import types as nb_types
+from numba.extending import intrinsic
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -19,3 +24,34 @@ F = TypeVar("F", bound=Callable[..., Any])
 def uncounted(func: F) -> F:
     """``numba.njit(cache=True, nogil=True)`` without reference counting (``_nrt=False``)."""
     return cast(F, nb.njit(cache=True, nogil=True, _nrt=False)(func))  # type: ignore[call-overload]
+
+
+@intrinsic
+def _likely_intrinsic(typingctx, cond):  # type: ignore[no-untyped-def]
+    """``cond``, marked as usually true for LLVM (``llvm.expect.i1``)."""
+    if cond != nb_types.boolean:
+        return None
+    sig = nb_types.boolean(nb_types.boolean)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        i1 = llvm_ir.IntType(1)
+        expect = cgutils.get_or_insert_function(
+            builder.module, llvm_ir.FunctionType(i1, [i1, i1]), "llvm.expect.i1"
+        )
+        return builder.call(expect, [args[0], llvm_ir.Constant(i1, 1)])
+
+    return sig, codegen
+
+
+def _likely_python(cond: bool) -> bool:
+    """Pure Python (NUMBA_DISABLE_JIT=1): ``cond`` itself."""
+    return cond
+
+
+# ``if likely(c):`` branches as ``if c:`` and tells LLVM the other way is rare, so that it keeps
+# the hot path's values in registers across a cold call (a log, say) instead of spilling them.
+likely = cast(
+    "Callable[[bool], bool]",
+    _likely_python if getattr(nb_config, "DISABLE_JIT", 0) else _likely_intrinsic,
+)
+

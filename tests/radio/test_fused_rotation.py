@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-from rfseek.radio import Channel, Fading, PathLoss
+from rfseek.radio import Channel, Fading, PathLoss, fading
 from rfseek.radio.fading import (
     FUSED,
     FUSED_LOS_WAVES,
@@ -19,6 +19,7 @@ from rfseek.radio.fading import (
     anchor_phasors,
     rotate32_power,
     rotate32_powers8,
+    rotate32_powers8_stored,
     rotate33_powers,
     rotate33_powers8,
     rotate_and_power,
@@ -347,3 +348,92 @@ def test_rician_leg_on_the_empty_site_matches_the_site_free_loop(n: int) -> None
     expected = _site_leg_reference(lines, p_tx, _mixed_site(1.0), ref, src, x0, y0, dx, dy, n)
     np.testing.assert_array_equal(out_a.view(np.int64), expected.view(np.int64))
     assert len(set(out_a.tolist())) == n  # the fading moves
+
+
+# --- The two schedules of the eight-step block, and the engine's own sample loop ----------
+
+
+def _powers_with_schedule(passes: bool, s: npt.NDArray[np.float64], steps: int):  # type: ignore[no-untyped-def]
+    """(rotate32_powers8's powers, rotate32_powers8_stored's) over ``steps`` (a multiple of 8),
+    compiled afresh with ``FUSED_PASSES`` = ``passes`` (the intrinsics read it at compile time)."""
+
+    def run(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
+        out = np.empty((2, steps))
+        t = s.copy()
+        for i in range(0, steps, FUSED_STEPS):
+            powers = rotate32_powers8(s[0], s[1], s[2], s[3])
+            stored = rotate32_powers8_stored(t[0], t[1], t[2], t[3])
+            for k in range(FUSED_STEPS):
+                out[0, i + k] = powers[k]
+                out[1, i + k] = stored[k]
+        return out
+
+    saved = fading.FUSED_PASSES
+    fading.FUSED_PASSES = passes
+    try:
+        return nb.njit(cache=False)(run)(s, steps)
+    finally:
+        fading.FUSED_PASSES = saved
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_both_schedules_of_the_block_give_the_same_bits(seed: int) -> None:
+    """Step by step (AVX-512 hosts) and in two passes of 16 waves (AVX2 hosts): the same |h|²,
+    bit for bit, as rotate_and_power, whichever this host uses (``FUSED_PASSES``)."""
+    a = _scratch(20 + seed, 0.013 * (1 + seed))
+    if seed == 3:  # arbitrary values too: deep fades and big phasors
+        a = np.random.default_rng(seed).normal(size=(4, FUSED_WAVES))
+        a[:2, ::3] *= 1e5
+    expected = _general(a.copy(), 96)
+    for passes in (False, True):
+        got = _powers_with_schedule(passes, a.copy(), 96)
+        np.testing.assert_array_equal(got[0].view(np.int64), expected.view(np.int64))
+        np.testing.assert_array_equal(got[1].view(np.int64), expected.view(np.int64))
+
+
+def test_the_schedule_follows_the_vector_registers(monkeypatch: pytest.MonkeyPatch) -> None:
+    """AVX-512 features: step by step; otherwise (AVX2, a named CPU without features): passes."""
+    monkeypatch.setattr(fading.nb_config, "CPU_FEATURES", "+avx2,+fma,+avx512f,+avx512dq")
+    assert fading._wide_vector_registers()
+    monkeypatch.setattr(fading.nb_config, "CPU_FEATURES", "+avx2,+fma,-avx512f")
+    assert not fading._wide_vector_registers()
+    monkeypatch.setattr(fading.nb_config, "CPU_FEATURES", "")
+    monkeypatch.setattr(fading.nb_config, "CPU_NAME", "generic")
+    assert not fading._wide_vector_registers()
+    monkeypatch.setattr(fading.nb_config, "CPU_NAME", None)
+    host = fading.llvm_binding.get_host_cpu_features().flatten()
+    assert fading._wide_vector_registers() == ("+avx512f" in host.split(","))
+
+
+@pytest.mark.parametrize(
+    ("model", "scale", "n"),
+    [
+        ("3gpp-36.814", 1.0, 100),  # the paper's
+        ("3gpp-36.814", 1.0, 1003),  # Π d² folded into its log many times
+        ("max-3gpp-fs", 1.0, 1003),  # two lines: the leg crosses from one to the other
+        ("3gpp-36.814", 1e16, 203),  # |h|² > FACTOR_MAX: the factor's own log
+        ("3gpp-36.814", 1e-20, 203),  # |h|² floored at 1e-30: Π |h|² folded every few samples
+        ("log-distance", 1.0, 96),
+    ],
+)
+def test_the_engines_sample_loop_is_the_general_loop(model: str, scale: float, n: int) -> None:
+    """sense_leg without stored samples (the engine's case: ``_fused_log_sums``) and with them
+    (the general loop) return the same sum, end point and phasors, bit for bit."""
+    lines = Channel(pathloss=PathLoss(model=model)).pathloss.lines
+    s0 = _scratch(9, 0.01)
+    s0[:2] *= scale
+    x0, y0, dx, dy, src = 2.0, 1.5, 0.031, 0.017, (10.0, 8.0)  # passes the source at ~1.4 m
+    if model == "max-3gpp-fs":
+        assert lines[5] == 1.0
+        x0, y0 = -40.0, -25.0  # from ~60 m to ~5 m: across the crossover (~25 m)
+    runs = []
+    for out in (np.empty(0), np.empty(n)):
+        s = s0.copy()
+        end = sense_leg(
+            lines, 20.0, 1, 0.0, np.random.default_rng(0), None, s[0], s[1], s[2], s[3],
+            src[0], src[1], x0, y0, dx, dy, n, False, out, 0,
+        )  # fmt: skip
+        runs.append((np.array(end), s))
+    (end_a, s_a), (end_b, s_b) = runs
+    np.testing.assert_array_equal(end_a.view(np.int64), end_b.view(np.int64))
+    np.testing.assert_array_equal(s_a.view(np.int64), s_b.view(np.int64))

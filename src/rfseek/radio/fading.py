@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import cast
 
+import llvmlite.binding as llvm_binding
 import llvmlite.ir as llvm_ir
 import numba as nb
 import numpy as np
@@ -555,6 +556,8 @@ def _emit_wave_sums(context, builder, signature, args, steps, tail):
         )
         return [builder.extract_element(total, llvm_ir.Constant(i32, k)) for k in range(_LANES)]
 
+    if FUSED_PASSES and not tail and steps == _LANES:
+        return _emit_wave_passes(builder, blocks, fma_vec, lane_sums, steps)
     sums_re, sums_im, last = [], [], []
     for _ in range(steps):
         sum_re = sum_im = None
@@ -583,6 +586,84 @@ def _emit_wave_sums(context, builder, signature, args, steps, tail):
         builder.store(t_re, tails[0], align=8)
         builder.store(t_im, tails[1], align=8)
     return steps_out
+
+
+def _wide_vector_registers() -> bool:
+    """Whether numba compiles for AVX-512 (32 vector registers of 8 doubles).
+
+    numba targets the host CPU unless NUMBA_CPU_NAME / NUMBA_CPU_FEATURES say otherwise: the
+    features are NUMBA_CPU_FEATURES where set, none beyond the baseline for a named CPU
+    without them, else the host's (llvmlite)."""
+    features = nb_config.CPU_FEATURES
+    if not features:
+        if nb_config.CPU_NAME and nb_config.CPU_NAME != "host":
+            return False
+        features = llvm_binding.get_host_cpu_features().flatten()
+    return "+avx512f" in features.split(",")
+
+
+# The eight-step block's schedule, chosen once at import (the same arithmetic either way, so
+# the same bits on any CPU; tests/radio/test_fused_rotation.py runs both):
+# - AVX-512 (32 registers of 8 doubles): step by step, all 32 waves' phasors and rotors (32
+#   vectors) held in registers over the eight steps (``_emit_wave_sums``).
+# - otherwise (AVX2: 16 registers of 4 doubles, where those 32 vectors are 64 registers' worth
+#   and spill): two passes of 16 waves each (``_emit_wave_passes``), each pass the eight steps
+#   of its 8 phasor and 8 rotor registers, its partial sums of every step kept in memory.
+FUSED_PASSES = not _wide_vector_registers()
+
+
+def _emit_wave_passes(builder, blocks, fma_vec, lane_sums, steps, group=_BLOCKS // 2):
+    """The eight steps of 32 waves in passes of ``group`` blocks of 8 waves (``FUSED_PASSES``).
+
+    Pass p rotates blocks p·group … (p + 1)·group − 1 through all eight steps, adding each
+    step's rotated block into that step's running sums (re and im): Σ = ((w_0 + w_1) + w_2)
+    + w_3 over the blocks, the very operations of ``_emit_wave_sums``. Between the passes the
+    sums go to a stack buffer behind a compiler barrier (an empty ``asm`` that may read it),
+    so LLVM keeps one pass's vectors in registers at a time instead of scheduling all
+    passes together and spilling. Returns what ``_emit_wave_sums`` returns (no tail wave)."""
+    f64 = llvm_ir.DoubleType()
+    vec = llvm_ir.VectorType(f64, _LANES)
+    i64 = llvm_ir.IntType(64)
+    buffer = cgutils.alloca_once(builder, llvm_ir.ArrayType(vec, 2 * steps))
+    slots = [
+        builder.gep(buffer, [llvm_ir.Constant(i64, 0), llvm_ir.Constant(i64, k)])
+        for k in range(2 * steps)
+    ]
+    barrier = llvm_ir.FunctionType(llvm_ir.VoidType(), [buffer.type])
+    sums_re: list = [None] * steps
+    sums_im: list = [None] * steps
+    for first in range(0, _BLOCKS, group):
+        last_pass = first + group >= _BLOCKS
+        phasors = {
+            t: [builder.load(blocks[row][t], align=8) for row in range(4)]
+            for t in range(first, first + group)
+        }
+        for step in range(steps):
+            sr = si = None
+            if first > 0:
+                sr = builder.load(slots[2 * step], align=64)
+                si = builder.load(slots[2 * step + 1], align=64)
+            for t in range(first, first + group):
+                a, b, c, d = phasors[t]
+                a, b = (
+                    builder.call(fma_vec, [a, c, builder.fneg(builder.fmul(b, d))]),
+                    builder.call(fma_vec, [a, d, builder.fmul(b, c)]),
+                )
+                phasors[t][0], phasors[t][1] = a, b
+                sr = a if sr is None else builder.fadd(sr, a)
+                si = b if si is None else builder.fadd(si, b)
+            if last_pass:
+                sums_re[step], sums_im[step] = sr, si
+            else:
+                builder.store(sr, slots[2 * step], align=64)
+                builder.store(si, slots[2 * step + 1], align=64)
+        for t in range(first, first + group):
+            builder.store(phasors[t][0], blocks[0][t], align=8)
+            builder.store(phasors[t][1], blocks[1][t], align=8)
+        if not last_pass:
+            builder.asm(barrier, "", "r,~{memory}", [buffer], True)
+    sums = zip(lane_sums(sums_re), lane_sums(sums_im), strict=True)
+    return [(sr, si, None, None) for sr, si in sums]
 
 
 def _emit_power(builder, sr, si):
@@ -643,6 +724,45 @@ def _rotate32_powers8(typingctx, re, im, rot_re, rot_im):
     return sig, codegen
 
 
+@intrinsic
+def _rotate32_powers8_stored(typingctx, re, im, rot_re, rot_im):
+    """``rotate32_powers8``, the eight |h|² stored to a stack buffer of the caller: returns a
+    pointer p to them (p[0] … p[7], valid in the calling function until its next call of
+    this intrinsic). A compiler barrier after the stores keeps LLVM from carrying the
+    eight values in registers through the caller's loop over them."""
+    if not _phasor_rows(re, im, rot_re, rot_im):
+        return None
+    sig = nb_types.CPointer(nb_types.float64)(re, im, rot_re, rot_im)
+
+    def codegen(context, builder, signature, args):
+        powers = _emit_rotations(context, builder, signature, args, FUSED_STEPS)
+        f64 = llvm_ir.DoubleType()
+        i64 = llvm_ir.IntType(64)
+        buffer = cgutils.alloca_once(builder, llvm_ir.ArrayType(f64, FUSED_STEPS))
+        for k, power in enumerate(powers):
+            slot = builder.gep(buffer, [llvm_ir.Constant(i64, 0), llvm_ir.Constant(i64, k)])
+            builder.store(power, slot)
+        barrier = llvm_ir.FunctionType(llvm_ir.VoidType(), [buffer.type])
+        builder.asm(barrier, "", "r,~{memory}", [buffer], True)
+        return builder.bitcast(buffer, f64.as_pointer())
+
+    return sig, codegen
+
+
+@intrinsic
+def _stack_buffer8(typingctx):
+    """A pointer to eight float64 of stack space in the calling function (one buffer per call
+    site, valid until that function returns; uninitialised)."""
+    sig = nb_types.CPointer(nb_types.float64)()
+
+    def codegen(context, builder, signature, args):
+        f64 = llvm_ir.DoubleType()
+        buffer = cgutils.alloca_once(builder, llvm_ir.ArrayType(f64, FUSED_STEPS))
+        return builder.bitcast(buffer, f64.as_pointer())
+
+    return sig, codegen
+
+
 def _los_args(re, im, rot_re, rot_im, k_plus_1) -> bool:
     """The LOS intrinsics' argument check: four phasor rows and a float64 K + 1."""
     return _phasor_rows(re, im, rot_re, rot_im) and k_plus_1 == nb_types.float64
@@ -686,6 +806,10 @@ rotate32_power = cast("Callable[[_Phasors, _Phasors, _Phasors, _Phasors], float]
 rotate32_powers8 = cast(
     "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], tuple[float, ...]]", _rotate32_powers8
 )
+rotate32_powers8_stored = cast(
+    "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], _Phasors]", _rotate32_powers8_stored
+)
+stack_buffer8 = cast("Callable[[], _Phasors]", _stack_buffer8)
 rotate33_powers = cast(
     "Callable[[_Phasors, _Phasors, _Phasors, _Phasors, float], tuple[float, float]]",
     _rotate33_powers,

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import uncounted
+from rfseek._compiled import likely, uncounted
 
 from .fading import (
     FUSED,
@@ -28,10 +28,12 @@ from .fading import (
     phasor_power,
     rotate32_power,
     rotate32_powers8,
+    rotate32_powers8_stored,
     rotate33_powers,
     rotate33_powers8,
     rotate_and_power,
     rotate_and_sum,
+    stack_buffer8,
     step_rotors,
 )
 from .pathloss import pathloss_db_from_d2
@@ -117,9 +119,9 @@ def _window_rotors(
 @nb.njit(cache=True, nogil=True, inline="always")
 def _fold_in(prod: float, log10_sum: float, factor: float) -> tuple[float, float]:
     """Multiply ``factor`` into a running product; fold the product into a log10 sum."""
-    if FACTOR_MIN <= factor <= FACTOR_MAX:
+    if likely(FACTOR_MIN <= factor <= FACTOR_MAX):
         prod *= factor
-        if not PRODUCT_MIN <= prod <= PRODUCT_MAX:
+        if not likely(PRODUCT_MIN <= prod <= PRODUCT_MAX):
             log10_sum += math.log10(prod)
             prod = 1.0
     else:
@@ -175,6 +177,66 @@ def _leg_sums(
             n1 += 1
             prod1, log1 = _fold_in(prod1, log1, d2)
     return n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p
+
+
+@uncounted
+def _fused_log_sums(
+    re: npt.NDArray[np.float64],
+    im: npt.NDArray[np.float64],
+    rot_re: npt.NDArray[np.float64],
+    rot_im: npt.NDArray[np.float64],
+    source_x: float,
+    source_y: float,
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    n_fused: int,
+    d2_min: float,
+    d2_cross: float,
+    second_above: bool,
+) -> tuple[float, float, int, float, float, int, float, float, float, float]:
+    """``sense_leg``'s first ``n_fused`` (a multiple of FUSED_STEPS) samples of the paper's
+    table in the mean-of-dB mode, none stored, in a loop of its own: every sum gets the very
+    operations, in the same order, of ``sense_leg``'s general loop (the step, d², then
+    ``_leg_sums``), so the result is bit for bit the same.
+
+    Per block of eight samples (``rotate32_powers8_stored``): first the eight steps and d²
+    (stored to a stack buffer), then Π |h|² over the eight powers, then Π d² over the eight
+    d² (on the first line when all are, the usual case; else sample by sample). The three
+    chains are independent, so taking them one after the other changes no bit; each loop
+    carries one product and its log, which LLVM then keeps in registers (the general loop,
+    with its store, linear and line branches around the logs' calls, kept them in memory).
+    Returns (x, y, n1, Π1 d², its log10, n2, Π2 d², its log10, Π |h|², its log10)."""
+    n1, prod1, log1, n2, prod2, log2, prod_p, log_p = 0, 1.0, 0.0, 0, 1.0, 0.0, 1.0, 0.0
+    d2s = stack_buffer8()
+    for _ in range(0, n_fused, FUSED_STEPS):
+        powers = rotate32_powers8_stored(re, im, rot_re, rot_im)
+        first_line = True
+        for k in range(FUSED_STEPS):
+            x += dx
+            y += dy
+            ddx = x - source_x
+            ddy = y - source_y
+            d2 = max(ddx * ddx + ddy * ddy, d2_min)
+            d2s[k] = d2
+            first_line &= not (d2 > d2_cross if second_above else d2 < d2_cross)
+        for k in range(FUSED_STEPS):
+            prod_p, log_p = _fold_in(prod_p, log_p, max(powers[k], POWER_FLOOR))
+        if likely(first_line):
+            n1 += FUSED_STEPS
+            for k in range(FUSED_STEPS):
+                prod1, log1 = _fold_in(prod1, log1, d2s[k])
+        else:
+            for k in range(FUSED_STEPS):
+                d2 = d2s[k]
+                if d2 > d2_cross if second_above else d2 < d2_cross:
+                    n2 += 1
+                    prod2, log2 = _fold_in(prod2, log2, d2)
+                else:
+                    n1 += 1
+                    prod1, log1 = _fold_in(prod1, log1, d2)
+    return x, y, n1, prod1, log1, n2, prod2, log2, prod_p, log_p
 
 
 @uncounted
@@ -256,7 +318,15 @@ def sense_leg(
     # at a time for the rest; bit for bit rotate_and_power (radio/fading.py).
     fused = FUSED and generator == 1 and re.shape[0] == FUSED_WAVES
     n_fused = n - n % FUSED_STEPS if fused else 0
-    for i0 in range(0, n_fused, FUSED_STEPS):
+    i_first = 0
+    if n_fused > 0 and not store and not linear:  # the engine's case: a loop of its own
+        x, y, n1, prod1, log1, n2, prod2, log2, prod_p, log_p = _fused_log_sums(
+            re, im, rot_re, rot_im, source_x, source_y, x, y, dx, dy, n_fused, d2_min,
+            d2_cross, second_above,
+        )  # fmt: skip
+        sums = (n1, prod1, log1, 0.0, n2, prod2, log2, 0.0, prod_p, log_p)
+        i_first = n_fused
+    for i0 in range(i_first, n_fused, FUSED_STEPS):
         powers = rotate32_powers8(re, im, rot_re, rot_im)
         for k in range(FUSED_STEPS):
             x += dx
