@@ -27,13 +27,13 @@ def uncounted(func: F) -> F:
 
 
 @intrinsic
-def _likely_intrinsic(typingctx, cond):  # type: ignore[no-untyped-def]
+def _likely_intrinsic(typingctx, cond):
     """``cond``, marked as usually true for LLVM (``llvm.expect.i1``)."""
     if cond != nb_types.boolean:
         return None
     sig = nb_types.boolean(nb_types.boolean)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         i1 = llvm_ir.IntType(1)
         expect = cgutils.get_or_insert_function(
             builder.module, llvm_ir.FunctionType(i1, [i1, i1]), "llvm.expect.i1"
@@ -54,4 +54,3 @@ likely = cast(
     "Callable[[bool], bool]",
     _likely_python if getattr(nb_config, "DISABLE_JIT", 0) else _likely_intrinsic,
 )
-

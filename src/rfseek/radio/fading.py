@@ -594,9 +594,10 @@ def _wide_vector_registers() -> bool:
     numba targets the host CPU unless NUMBA_CPU_NAME / NUMBA_CPU_FEATURES say otherwise: the
     features are NUMBA_CPU_FEATURES where set, none beyond the baseline for a named CPU
     without them, else the host's (llvmlite)."""
-    features = nb_config.CPU_FEATURES
+    features = getattr(nb_config, "CPU_FEATURES", None)
     if not features:
-        if nb_config.CPU_NAME and nb_config.CPU_NAME != "host":
+        name = getattr(nb_config, "CPU_NAME", None)
+        if name and name != "host":
             return False
         features = llvm_binding.get_host_cpu_features().flatten()
     return "+avx512f" in features.split(",")
