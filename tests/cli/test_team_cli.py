@@ -234,3 +234,26 @@ def test_team_results_load_as_one_row_per_mission(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="a team result") as info:
         rfseek.load_summary(out)
     assert "\n" not in str(info.value)
+
+
+def test_study_team_leaves_a_world_out_with_zero_missions(tmp_path: Path) -> None:
+    out = tmp_path / "study"
+    args = ["study", "team", "--out", str(out), "--agents", "bayes-team", "--uavs", "1",
+            "--sources", "1", "--motions", "still", "--t-max-s", "10"]  # fmt: skip
+    only = run_main([*args, "--missions", "0", "--realistic-missions", "1"])
+    assert only.code == 0, only.text
+    assert not (out / "cells" / "office").exists()  # office-120x75 left out
+    assert [p.name for p in (out / "cells" / "realistic").glob("*.csv")] == [
+        "bayes-team-k1-m1-still-entry.csv"
+    ]
+    assert {r["world"] for r in _rows(out / "team-study.csv")} == {"realistic"}
+    for missions, realistic, says in [
+        ("0", "0", "--missions and --realistic-missions are both 0"),
+        ("-1", "1", "--missions must be >= 0"),
+        ("1", "-2", "--realistic-missions must be >= 0"),
+    ]:
+        empty = tmp_path / f"refused{missions}{realistic}"
+        refused = run_main([*args[:3], str(empty), *args[4:], "--missions", missions,
+                            "--realistic-missions", realistic])  # fmt: skip
+        assert says in assert_one_line_error(refused)
+        assert not empty.exists()  # nothing written

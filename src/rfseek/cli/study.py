@@ -178,7 +178,8 @@ def team_command(
         str, typer.Option("--starts", help="Comma-separated start rules (spread, entry).")
     ] = "spread,entry",
     missions: Annotated[
-        int, typer.Option("--missions", help="Missions per cell on office-120x75.")
+        int,
+        typer.Option("--missions", help="Missions per cell on office-120x75 (0: leave it out)."),
     ] = 20,
     realistic_missions: Annotated[
         int,
@@ -214,6 +215,7 @@ def team_command(
     Example: rfseek study team --out out/team-study --missions 12 --resume
     """
     from rfseek.experiments.team_study import (
+        TeamCell,
         TeamStudyConfig,
         check_team_study_folder,
         run_team_study,
@@ -228,10 +230,20 @@ def team_command(
     navs = parse_list("--agents", agents, number=False)
     ks, ms = _int_list("--uavs", uavs), _int_list("--sources", sources)
     rules = parse_list("--starts", starts, number=False)
-    cells = study_cells(
-        [("office", missions)], navs, ks, ms, parse_list("--motions", motions, number=False),
-        rules,
-    )  # fmt: skip
+    for option, n in (("--missions", missions), ("--realistic-missions", realistic_missions)):
+        if n < 0:
+            raise ConfigError(f"{option} must be >= 0 (0: leave that world out), got {n}")
+    if missions == 0 and realistic_missions == 0:
+        raise ConfigError(
+            "--missions and --realistic-missions are both 0: no world left to fly "
+            "(give one of them missions)"
+        )
+    cells: list[TeamCell] = []
+    if missions > 0:
+        cells += study_cells(
+            [("office", missions)], navs, ks, ms,
+            parse_list("--motions", motions, number=False), rules,
+        )  # fmt: skip
     if realistic_missions > 0:
         cells += study_cells(
             [("realistic", realistic_missions)], navs, ks, ms,
