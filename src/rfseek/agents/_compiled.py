@@ -235,10 +235,9 @@ def texplore_fit(
     leaf = np.empty((n_states, n_actions), dtype=np.int64)
     for j in range(n_trees):
         n_rows = 0
-        for i in range(n_exp):
-            if member[i, j]:
-                rows[n_rows] = i
-                n_rows += 1
+        for i in range(n_exp):  # the tree's rows, without a branch on a coin flip
+            rows[n_rows] = i
+            n_rows += np.int64(member[i, j])
         _tree_stats(x, r, rows, n_rows, count, total, squares)
         _grow_tree(count, total, squares, min_leaf, split_fraction, rng, mean, leaf)
         reward += mean

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from rfseek.draws import stream_jumps
 from rfseek.errors import ConfigError, check_choice, check_positive
 
 from .base import EpochResult, Navigator
@@ -236,6 +237,7 @@ class TexploreNavigator(Navigator):
         q = uct_plan_with(
             self.reward, self.next_cdf, self.s, int(p.n_rollouts), int(p.max_depth),
             float(p.gamma), self.reward_bound(), float(p.uct_lambda), rng, self._bonus,
+            stream_jumps(rng),
         )  # fmt: skip
         best = np.flatnonzero(q >= q.max() - 1e-12)
         return int(best[0] if best.shape[0] == 1 else rng.choice(best))

@@ -8,7 +8,9 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek.draws import draw_index
+from rfseek.draws import draw_index, skip_uniforms
+
+from ._uct_lanes import N_LANES, first_max8_with, ucb_choice8
 
 ZERO, ONE = np.uint64(0), np.uint64(1)
 
@@ -75,17 +77,21 @@ def uct_plan_with(
     lam: float,
     rng: np.random.Generator,
     bonus: npt.NDArray[np.float64],
+    jumps: bool = False,
 ) -> npt.NDArray[np.float64]:
     """``uct_plan`` with its UCB table ``bonus`` (``ucb_table(n_rollouts)``), built once
     per episode by the callers that plan every epoch: the same values and draws as
-    ``uct_plan_reference``, bit for bit, in less time.
+    ``uct_plan_reference``, bit for bit, in less time. ``jumps``: ``stream_jumps(rng)``
+    (``rfseek.draws``), then the uniforms whose values are not needed are skipped by a jump
+    of the stream instead of drawn.
 
     What differs is bookkeeping only: counts are integers in flat arrays, the untried draw
     skips numba's one-element array (``draw_index``), and with one state (``texplore``)
     the rollouts after the first ``A`` — by then every action of every depth is tried, so
     they draw nothing but the transition's uniform, whose value one state does not need —
     run depth by depth along diagonals (``_one_state_rollouts``): the same updates of each
-    node in the same order, several rollouts' backups in flight at once.
+    node in the same order, several rollouts' backups in flight at once, and their
+    (n_rollouts − A)·D uniforms skipped at once (``skip_uniforms``).
     """
     n_states, n_actions = reward.shape
     n_nodes = max_depth * n_states  # node (d, s) at d·S + s; its action a at node·A + a
@@ -93,15 +99,21 @@ def uct_plan_with(
     visits = np.zeros(n_nodes * n_actions, dtype=np.int64)
     scale = 2.0 * reward_bound
     tabled = bonus.shape[0] == (n_rollouts + 1) * (n_rollouts + 1)
-    finite = math.isfinite(scale) and math.isfinite(gamma) and math.isfinite(lam)
+    # Values that stay far from overflow (no inf, so no NaN: what ``_one_state_rollouts``'s
+    # argument needs): 8 actions, |r| and 2·R_b up to 1e100, 0 <= γ, λ <= 1.
+    tame = n_actions == N_LANES and abs(scale) <= 1e100 and 0.0 <= gamma <= 1.0
+    tame = tame and 0.0 <= lam <= 1.0
     for a in range(n_actions):
-        finite = finite and math.isfinite(reward[s0, a])
-    if n_states == 1 and tabled and finite:
+        tame = tame and abs(reward[s0, a]) <= 1e100
+    if n_states == 1 and tabled and tame:
         first = min(n_actions, n_rollouts)
         _one_state_first_rollouts(reward, first, max_depth, gamma, lam, rng, q, visits)
         if first < n_rollouts:
-            _one_state_rollouts(reward, first, n_rollouts, max_depth, gamma, scale, lam, rng,
+            _one_state_rollouts(reward, first, n_rollouts, max_depth, gamma, scale, lam,
                                 bonus, q, visits)  # fmt: skip
+            # Their transitions' uniforms, one per step, values not needed (the next state
+            # is state 0 whatever they are), and no other draw among them.
+            skip_uniforms(rng, (n_rollouts - first) * max_depth, jumps)
     else:
         node_visits = np.zeros(n_nodes, dtype=np.int64)
         _rollouts(reward, next_cdf, s0, n_rollouts, max_depth, gamma, lam, rng, scale, bonus,
@@ -262,32 +274,32 @@ def _one_state_rollouts(
     gamma: float,
     scale: float,
     lam: float,
-    rng: np.random.Generator,
     bonus: npt.NDArray[np.float64],
     q: npt.NDArray[np.float64],
     visits: npt.NDArray[np.int64],
 ) -> None:
-    """Rollouts ``begin`` .. ``end`` − 1 of a one-state model whose every (depth, action)
-    is tried, the model and the bound finite: the same node updates as rollout after
-    rollout, in another order.
+    """Rollouts ``begin`` .. ``end`` − 1 of a one-state model of 8 actions whose every
+    (depth, action) is tried, the model and the bound far from overflow: the same node
+    updates as rollout after rollout, in another order, without their draws (the caller
+    skips them).
 
     With one state, rollout r's step at depth d (its UCB choice, then its backup) reads only
     depth d as rollout r − 1 left it, and the λ-return (return, best value) that its own
     depth d + 1 passed up; its choice no longer depends on a draw. So the steps run along
     the diagonals r + (D − 1 − d) = const, each after both steps it needs, each node's
-    updates in rollout order, and the transition's uniform is drawn once per step (its
-    value is not needed: the next state is state 0 whatever it is). With finite values a
-    node's best value (a maximum) and the UCB choice (the first largest) do not depend on
-    the order they are read in. The N(s) of depth d at rollout r's step is r.
+    updates in rollout order; each step's transition uniform is the caller's to skip (its
+    value is not needed: the next state is state 0 whatever it is). Without NaN a node's
+    best value (a maximum) and the UCB choice (the first largest) do not depend on the
+    order they are read in, so the 8 actions are read as one vector (``_uct_lanes``). The
+    N(s) of depth d at rollout r's step is r.
     """
-    n_actions = reward.shape[1]
     size = end + 1
     mix = 1.0 - lam
     last = max_depth - 1
     up_ret = np.zeros(max_depth)  # (D,) what depth d + 1 of the same rollout passes to d
     up_best = np.zeros(max_depth)
     n_steps = end - begin
-    n_u = np.uint64(n_actions)
+    n_u = np.uint64(N_LANES)
     size_u = np.uint64(size)
     counts = visits.view(np.uint64)
     rewards = reward[0]
@@ -296,15 +308,7 @@ def _one_state_rollouts(
             d = last - (diagonal - k)
             base = np.uint64(d) * n_u
             row = np.uint64(begin + k) * size_u
-            best_u = -math.inf
-            chosen = np.uint64(0)
-            for a in range(n_actions):
-                ia = base + np.uint64(a)
-                u = q[ia] + scale * bonus[row + counts[ia]]
-                if u > best_u:
-                    best_u = u
-                    chosen = np.uint64(a)
-            rng.random()  # the transition's uniform, not needed
+            chosen = ucb_choice8(q, counts, bonus, base, row, scale)
             if d == last:
                 ret = rewards[chosen] + gamma * 0.0
             else:
@@ -313,14 +317,13 @@ def _one_state_rollouts(
             i = base + chosen
             c = counts[i] + np.uint64(1)
             counts[i] = c
-            q[i] += (ret - q[i]) / float(np.int64(c))
+            value = q[i]
+            value += (ret - value) / float(np.int64(c))
             if d > 0:
-                best = -math.inf
-                for a in range(n_actions):
-                    best = max(best, q[base + np.uint64(a)])
                 du = np.uint64(d - 1)
                 up_ret[du] = ret
-                up_best[du] = best
+                up_best[du] = first_max8_with(q, base, chosen, value)  # before the store
+            q[i] = value
 
 
 @nb.njit(cache=True, nogil=True)

@@ -42,7 +42,7 @@ from rfseek.agents.texplore import TexploreAgent
 from rfseek.agents.texplore_plan import ucb_table, uct_plan_with
 from rfseek.agents.texplore_trees import N_ACTIONS
 from rfseek.agents.view import NavigatorView
-from rfseek.draws import draw_index
+from rfseek.draws import draw_index, stream_jumps
 from rfseek.radio.site import Site
 from rfseek.world.distance import cached_field, free_cells, grid_dijkstra, store_field
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
@@ -140,11 +140,13 @@ def run_texplore_episode(
     memory: int,
     split_fraction: float,
     min_leaf: int,
+    jumps: bool,
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``texplore`` (``TexploreNavigator``), as ``run_python_episode``.
 
     ``reward_bound_db`` NaN: R_b from the model's range of rewards times ``horizon``
     (Σ_(d<D) γ^d, computed by the caller as ``TexploreNavigator.reward_bound`` does).
+    ``jumps``: ``stream_jumps(rng)``, for the planner (``uct_plan_with``).
     """
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
@@ -214,7 +216,7 @@ def run_texplore_episode(
             bound = reward_bound_db
         q = uct_plan_with(
             reward_model, next_cdf, s_model, n_rollouts, max_depth, gamma, bound, uct_lambda,
-            rng, bonus,
+            rng, bonus, jumps,
         )  # fmt: skip
         top = q.max() - 1e-12
         n_best = 0
@@ -648,7 +650,7 @@ def compiled_runner(spec: EpisodeSpec) -> CompiledRunner | None:
             p, table, site, rng, int(tx.n_states), int(tx.n_trees), float(tx.sample_prob),
             float(tx.gamma), bound, float(horizon), int(tx.n_rollouts), int(tx.max_depth),
             float(tx.uct_lambda), int(tx.refit_every), int(tx.memory),
-            float(tx.split_fraction), int(tx.min_leaf),
+            float(tx.split_fraction), int(tx.min_leaf), stream_jumps(rng),
         )  # fmt: skip
     if type(agent) is BayesAgent:
         return _bayes_runner(spec, agent)
