@@ -107,9 +107,10 @@ def test_uct_plan_with_its_table_equals_the_bonus_computed(
 @pytest.mark.parametrize("n_states", [1, 2, 10])
 def test_uct_plan_with_is_the_reference_planner_bit_for_bit(n_states: int) -> None:
     # The fast planner (one state: its first A rollouts by their untried lists, the rest
-    # along diagonals; more states: flat integer counts) against the loop as first written:
+    # along diagonals, 8 actions as one vector, their uniforms skipped by one jump; more
+    # states: flat integer counts) against the loop as first written:
     # the same values, bit for bit, and the same draws, on models with ties, a zero model
-    # (the stay model), fewer rollouts than actions, depth 1, and an untabled bonus.
+    # (the stay model), a −0 model, fewer rollouts than actions, depth 1, and an untabled bonus.
     rng = np.random.default_rng(21)
     for trial in range(24):
         kind = trial % 4
@@ -118,6 +119,8 @@ def test_uct_plan_with_is_the_reference_planner_bit_for_bit(n_states: int) -> No
             reward = np.round(reward)  # ties between actions
         elif kind == 2:
             reward = np.zeros((n_states, 8))
+        elif trial % 8 == 3:
+            reward = np.full((n_states, 8), -0.0)  # signed zeros in the values
         nxt = rng.random((n_states, 8, n_states))
         cdf = np.cumsum(nxt / nxt.sum(axis=2, keepdims=True), axis=2)
         cdf[..., -1] = 1.0
@@ -128,11 +131,13 @@ def test_uct_plan_with_is_the_reference_planner_bit_for_bit(n_states: int) -> No
         s0 = int(rng.integers(0, n_states))
         args = (reward, cdf, s0, n_rollouts, depth, gamma, bound, lam)
         for bonus in (ucb_table(n_rollouts), np.empty(0)):
-            r_fast, r_ref = np.random.default_rng(trial), np.random.default_rng(trial)
-            fast = uct_plan_with(*args, r_fast, bonus)
-            ref = uct_plan_reference(*args, r_ref, bonus)
-            assert fast.tobytes() == ref.tobytes(), (trial, kind, n_rollouts, depth)
-            assert r_fast.random() == r_ref.random()  # the same draws, as many
+            for jumps in (True, False):  # uniforms skipped by a jump of the stream, or drawn
+                r_fast, r_ref = np.random.default_rng(trial), np.random.default_rng(trial)
+                fast = uct_plan_with(*args, r_fast, bonus, jumps)
+                ref = uct_plan_reference(*args, r_ref, bonus)
+                assert fast.tobytes() == ref.tobytes(), (trial, kind, n_rollouts, depth)
+                # the same draws, as many: the whole generator state, its half word too
+                assert r_fast.bit_generator.state == r_ref.bit_generator.state
 
 
 def _result(state: int, heading: int, reward_db: float, first: bool = False) -> EpochResult:
