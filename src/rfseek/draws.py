@@ -8,6 +8,9 @@ re-draw, ε-greedy, a random heading) could not run without numba's reference co
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, cast
+
 import numba as nb
 import numpy as np
 import numpy.typing as npt
@@ -113,11 +116,11 @@ def lcg128_advance(words: npt.NDArray[np.uint64], n: int) -> None:
 
 
 @intrinsic
-def _bitgen_state(typingctx, bitgen):  # type: ignore[no-untyped-def]
+def _bitgen_state_intrinsic(typingctx, bitgen):
     """The bit generator's state pointer (``bitgen_t.state``) as a pointer to uint64 words."""
     sig = types.CPointer(types.uint64)(bitgen)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         proxy = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=args[0])
         return builder.inttoptr(proxy.state, context.get_value_type(signature.return_type))
 
@@ -125,23 +128,28 @@ def _bitgen_state(typingctx, bitgen):  # type: ignore[no-untyped-def]
 
 
 @intrinsic
-def _as_u64_pointer(typingctx, address):  # type: ignore[no-untyped-def]
+def _as_u64_pointer_intrinsic(typingctx, address):
     """An address (uint64) as a pointer to uint64 words."""
     sig = types.CPointer(types.uint64)(address)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
 
     return sig, codegen
 
 
+# Typed names for the two (compiled code only: the overload below is their one caller).
+_bitgen_state = cast("Callable[[object], Any]", _bitgen_state_intrinsic)
+_as_u64_pointer = cast("Callable[[np.uint64], Any]", _as_u64_pointer_intrinsic)
+
+
 @overload(skip_uniforms)
-def _skip_uniforms_compiled(rng, n, jumps):  # type: ignore[no-untyped-def]
+def _skip_uniforms_compiled(rng, n, jumps):
     """The compiled ``skip_uniforms``: NumPy's ``pcg64_state`` is {pcg64_random_t *pcg_state;
     int has_uint32; uint32_t uinteger}; the jump rewrites the 128-bit state behind
     ``pcg_state`` and leaves the half word as it is."""
 
-    def impl(rng, n, jumps):  # type: ignore[no-untyped-def]
+    def impl(rng, n, jumps):
         if not jumps:
             for _ in range(n):
                 rng.random()

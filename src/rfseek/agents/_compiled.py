@@ -237,7 +237,7 @@ def texplore_fit(
         n_rows = 0
         for i in range(n_exp):  # the tree's rows, without a branch on a coin flip
             rows[n_rows] = i
-            n_rows += np.int64(member[i, j])
+            n_rows += int(member[i, j])
         _tree_stats(x, r, rows, n_rows, count, total, squares)
         _grow_tree(count, total, squares, min_leaf, split_fraction, rng, mean, leaf)
         reward += mean

@@ -18,8 +18,15 @@ The arithmetic of each lane is the scalar one (one product, one sum, the same op
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from typing import cast
+
 import llvmlite.ir as ir
+import numpy as np
+import numpy.typing as npt
 from numba.core import cgutils, types
+from numba.core import config as nb_config
 from numba.extending import intrinsic
 
 __all__ = ["N_LANES", "first_max8_with", "ucb_choice8"]
@@ -66,12 +73,12 @@ def _load8(builder: ir.IRBuilder, data: ir.Value, offset: ir.Value, vector: ir.V
 
 
 @intrinsic
-def ucb_choice8(typingctx, q, counts, bonus, offset, row, scale):  # type: ignore[no-untyped-def]
+def _ucb_choice8_intrinsic(typingctx, q, counts, bonus, offset, row, scale):
     """The first a < 8 of the largest ``q[offset + a] + scale·bonus[row + counts[offset + a]]``
     (uint64): ``uct_plan_reference``'s UCB choice from its table, for values without NaN."""
     sig = types.uint64(q, counts, bonus, offset, row, scale)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         q_arr, counts_arr, bonus_arr = (
             context.make_array(ty)(context, builder, value)
             for ty, value in zip(signature.args[:3], args[:3], strict=True)
@@ -93,13 +100,13 @@ def ucb_choice8(typingctx, q, counts, bonus, offset, row, scale):  # type: ignor
 
 
 @intrinsic
-def first_max8_with(typingctx, q, offset, lane, value):  # type: ignore[no-untyped-def]
+def _first_max8_with_intrinsic(typingctx, q, offset, lane, value):
     """``max`` from −∞ over ``q[offset .. offset + 7]`` in order, with ``q[offset + lane]``
     read as ``value`` (float64): the node's best value after its update, before it is stored
     (a vector load just after a scalar store to it would wait for the store)."""
     sig = types.float64(q, offset, lane, value)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         q_arr = context.make_array(signature.args[0])(context, builder, args[0])
         offset, lane, value = args[1:]
         v = _load8(builder, q_arr.data, offset, _V8F)
@@ -114,3 +121,37 @@ def first_max8_with(typingctx, q, offset, lane, value):  # type: ignore[no-untyp
         return builder.load(out)
 
     return sig, codegen
+
+
+def _ucb_choice8_python(
+    q: npt.NDArray[np.float64], counts: npt.NDArray[np.uint64], bonus: npt.NDArray[np.float64],
+    offset: np.uint64, row: np.uint64, scale: float,
+) -> np.uint64:  # fmt: skip
+    """Pure Python (NUMBA_DISABLE_JIT=1): the scalar loop the vector one replaces."""
+    best_u, chosen = -math.inf, 0
+    for a in range(_LANES):
+        u = q[int(offset) + a] + scale * bonus[int(row) + int(counts[int(offset) + a])]
+        if u > best_u:
+            best_u, chosen = u, a
+    return np.uint64(chosen)
+
+
+def _first_max8_with_python(
+    q: npt.NDArray[np.float64], offset: np.uint64, lane: np.uint64, value: float
+) -> float:
+    """Pure Python (NUMBA_DISABLE_JIT=1): ``max`` from −∞ in order, lane ``lane`` as ``value``."""
+    best = -math.inf
+    for a in range(_LANES):
+        best = max(best, value if a == int(lane) else float(q[int(offset) + a]))
+    return best
+
+
+_JIT = not getattr(nb_config, "DISABLE_JIT", 0)
+ucb_choice8 = cast(
+    "Callable[[npt.NDArray[np.float64], npt.NDArray[np.uint64], npt.NDArray[np.float64], np.uint64, np.uint64, float], np.uint64]",  # noqa: E501
+    _ucb_choice8_intrinsic if _JIT else _ucb_choice8_python,
+)
+first_max8_with = cast(
+    "Callable[[npt.NDArray[np.float64], np.uint64, np.uint64, float], float]",
+    _first_max8_with_intrinsic if _JIT else _first_max8_with_python,
+)
