@@ -8,6 +8,8 @@ re-draw, ε-greedy, a random heading) could not run without numba's reference co
 
 from __future__ import annotations
 
+import ctypes
+import functools
 from collections.abc import Callable
 from typing import Any, cast
 
@@ -57,8 +59,23 @@ _U0, _U1, _U32 = np.uint64(0), np.uint64(1), np.uint64(32)
 
 def stream_jumps(rng: np.random.Generator) -> bool:
     """Whether ``skip_uniforms`` may jump ``rng``'s stream: its bit generator is NumPy's
-    ``PCG64`` itself (the state layout and step the jump assumes), not a subclass or another."""
-    return type(rng.bit_generator) is np.random.PCG64
+    ``PCG64`` itself (the state layout and step the jump assumes), not a subclass or another,
+    and this NumPy lays the state out as the jump reads it."""
+    return type(rng.bit_generator) is np.random.PCG64 and _pcg64_layout_holds()
+
+
+@functools.cache
+def _pcg64_layout_holds() -> bool:
+    """Whether NumPy's ``pcg64_state`` here points at [state low, high, inc low, high] as
+    native 64-bit words (a build without 128-bit integers stores the high half first)."""
+    bit_gen = np.random.PCG64(12345)
+    outer = ctypes.cast(bit_gen.ctypes.state_address, ctypes.POINTER(ctypes.c_uint64))
+    words = ctypes.cast(outer[0], ctypes.POINTER(ctypes.c_uint64))
+    inner = bit_gen.state["state"]
+    return [words[i] for i in range(4)] == [
+        inner["state"] & 2**64 - 1, inner["state"] >> 64, inner["inc"] & 2**64 - 1,
+        inner["inc"] >> 64,
+    ]  # fmt: skip
 
 
 def skip_uniforms(rng: np.random.Generator, n: int, jumps: bool) -> None:
