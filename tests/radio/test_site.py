@@ -196,3 +196,47 @@ def test_site_runs_keep_cell_terms_exact_and_shadowing_within_bound() -> None:
     err = np.abs(np.concatenate(errors))
     assert err.size > 10_000
     assert err.max() < 0.05
+
+
+def _stay_by_division(x: float, dx: float, lo: float, hi: float, cap: int) -> int:
+    """``site._stay`` as it was written before its shortcut: always the division."""
+    from rfseek.radio.site import EDGE_MARGIN_STEPS
+
+    if dx > 0.0:
+        r = (hi - x) / dx
+        return cap if r - EDGE_MARGIN_STEPS > cap else max(1, math.ceil(r - EDGE_MARGIN_STEPS) - 1)
+    if dx < 0.0:
+        r = (x - lo) / -dx
+        return cap if r - EDGE_MARGIN_STEPS >= cap else max(1, math.floor(r - EDGE_MARGIN_STEPS))
+    return cap
+
+
+def test_site_run_bound_skips_the_division_exactly_and_is_a_min_of_the_cap() -> None:
+    """``_stay`` returns the cap without dividing when the edge is ≥ cap + 2 steps away, and
+    the sensor takes each bound apart (min(longest, bound) per edge): both must give the
+    division's count exactly, here on edges placed from well inside a run to cap + 3 steps
+    away (either side of the shortcut's threshold and inside the edge margin, by a few ulps
+    too), both directions."""
+    from rfseek.radio.site import _stay
+
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(4000):
+        cap = int(rng.integers(1, 40))
+        step = float(rng.choice([0.01, 0.04, 0.0070710678118654755, rng.uniform(1e-3, 0.3)]))
+        x = float(rng.uniform(-50.0, 50.0))
+        steps_to_edge = float(
+            rng.choice([rng.uniform(0.0, cap + 3.0), cap + 2.0, cap + 1.0, cap, cap + 5e-7])
+        )
+        gap = steps_to_edge * step
+        gap = float(np.nextafter(gap, gap + float(rng.choice([-1.0, 1.0])) * np.inf))
+        for dx in (step, -step):
+            lo, hi = (x - gap, math.inf) if dx < 0.0 else (-math.inf, x + gap)
+            expected = _stay_by_division(x, dx, lo, hi, cap)
+            assert _stay(x, dx, lo, hi, cap) == expected
+            longer = cap + int(rng.integers(0, 20))
+            assert min(cap, _stay(x, dx, lo, hi, longer)) == expected
+            checked += 1
+    assert _stay(1.0, 0.01, -math.inf, math.inf, 7) == 7
+    assert _stay(1.0, 0.0, 0.0, 1.5, 7) == 7
+    assert checked == 8000

@@ -302,7 +302,7 @@ def sense_leg(
     return acc, x, y
 
 
-@nb.njit(cache=True, nogil=True)
+@uncounted
 def rotate_and_power_los(
     re: npt.NDArray[np.float64],
     im: npt.NDArray[np.float64],
@@ -322,7 +322,7 @@ def rotate_and_power_los(
     return fma(si, si, sr * sr)
 
 
-@nb.njit(cache=True, nogil=True)
+@uncounted
 def _sense_leg_site(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -393,23 +393,34 @@ def _sense_leg_site(
     i = 0
     while i < n:
         # The next run (radio/site.py): its cell terms, and its smooth terms exactly at its
-        # first and last sample.
-        count = min(cap, n - i)
+        # first and last sample. Each bound of the run (the cell's and the node lines', per
+        # axis) is min(longest, its own count) (``_stay``), so they are taken apart, and the
+        # smooth terms are looked up at the last sample of a run of ``longest`` beside them,
+        # again only where an edge ends the run sooner: the lookups (square roots, divisions)
+        # no longer wait for the bounds. The same numbers as bound after bound.
+        longest = min(cap, n - i)
+        count = longest
         gain0_db = 0.0
         los = True
         if has_cells:
-            ix, count_x = cell_run(x, dx, cell_m, nx, count)
-            iy, count_y = cell_run(y, dy, cell_m, ny, count)
+            ix, count_x = cell_run(x, dx, cell_m, nx, longest)
+            iy, count_y = cell_run(y, dy, cell_m, ny, longest)
             count = min(count, count_x, count_y)
             gain0_db -= loss_db[iy, ix]
             los = los_grid[iy, ix]
         slope_db = 0.0
         if has_field or has_shadow:
-            count = min(count, node_run(x, dx, ox, h, mx, count), node_run(y, dy, oy, h, my, count))
+            count_nx = node_run(x, dx, ox, h, mx, longest)
+            count_ny = node_run(y, dy, oy, h, my, longest)
             rho_side, rho_diag = (rho[0], rho[1]) if los else (rho[2], rho[3])
             first = 0.0
-            for end in range(2 if count > 1 else 1):
-                k = 1 if end == 0 else count
+            last = 0.0
+            for end in range(3 if longest > 1 else 1):
+                if end == 2:  # the true last sample, where an edge ends the run sooner
+                    count = min(count, count_nx, count_ny)
+                    if count == longest or count == 1:
+                        break
+                k = 1 if end == 0 else (longest if end == 1 else count)
                 j0, j1, tx = node_pair((x + k * dx - ox) / h, mx)
                 i0, i1, ty = node_pair((y + k * dy - oy) / h, my)
                 value = 0.0
@@ -426,7 +437,10 @@ def _sense_leg_site(
                 if end == 0:
                     first = value
                 else:
-                    slope_db = (value - first) / (count - 1)
+                    last = value
+            count = min(count, count_nx, count_ny)
+            if count > 1:
+                slope_db = (last - first) / (count - 1)
             gain0_db += first
         diffuse = mixture and not los
         for j in range(count):

@@ -152,12 +152,18 @@ EDGE_MARGIN_STEPS = 1e-6
 def _stay(x: float, dx: float, lo: float, hi: float, cap: int) -> int:
     """How many of the samples x + k·dx, k = 1..cap, lie in [lo, hi) in a row (≥ 1: the first
     is inside by construction); samples within ``EDGE_MARGIN_STEPS`` of an edge end the run."""
+    # An edge at least cap + 2 steps away gives a quotient r ≥ cap + 2 up to rounding: the
+    # cap, as the division would give, without it.
     if dx > 0.0:
+        if hi - x >= (cap + 2) * dx:
+            return cap
         r = (hi - x) / dx  # inside while k < r
         if r - EDGE_MARGIN_STEPS > cap:
             return cap
         return max(1, math.ceil(r - EDGE_MARGIN_STEPS) - 1)
     if dx < 0.0:
+        if x - lo >= (cap + 2) * -dx:
+            return cap
         r = (x - lo) / -dx  # inside while k ≤ r
         if r - EDGE_MARGIN_STEPS >= cap:
             return cap
