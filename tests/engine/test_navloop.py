@@ -20,6 +20,7 @@ from rfseek.agents._compiled_bayes import (
     LOOP_LOG10,
     LOOP_NDTR,
     gemv_cols,
+    hypothesis_log_p,
     log_posterior,
     map_hypothesis,
     pairwise_sum,
@@ -252,6 +253,40 @@ def test_log_posterior_saturated_equals_every_element_evaluated(estimate_p_tx: b
 
 
 @pytest.mark.parametrize("estimate_p_tx", [False, True])
+def test_hypothesis_log_p_is_bayes_navigators_arithmetic_bit_for_bit(estimate_p_tx: bool) -> None:
+    """The per-hypothesis terms every compiled caller shares are ``BayesNavigator
+    .log_posterior``'s NumPy expressions before the normaliser, on any subset, saturated
+    or not."""
+    rng = np.random.default_rng(9)
+    loops = ufunc_loops()
+    n_h = 3100
+    log_prior = np.log(rng.dirichlet(np.ones(n_h)))
+    lo, hi, p_tx = -20.0, 20.0, 3.0
+    for s0, spread in ((0.0, 1.0), (0.02, 5.0), (3.0, 40.0), (40.0, 400.0)):
+        s1 = s0 * rng.normal(0.0, spread, n_h)
+        s2 = s1 * s1 / max(s0, 1e-9) + rng.uniform(0.0, 50.0 * spread, n_h)
+        if s0 == 0.0:
+            log_l = np.zeros_like(s1)
+        elif estimate_p_tx:  # BayesNavigator.log_posterior, line for line
+            m = s1 / s0
+            s = 1.0 / math.sqrt(s0)
+            mass = special.ndtr((hi - m) / s) - special.ndtr((lo - m) / s)
+            log_l = -0.5 * (s2 - s1 * m) + np.log(np.maximum(mass, 1e-300))
+        else:
+            log_l = -0.5 * (s2 - 2.0 * p_tx * s1 + p_tx * p_tx * s0)
+        expected = log_l + log_prior
+        for index in (np.arange(n_h), np.sort(rng.choice(n_h, 257, replace=False))):
+            k = index.shape[0]
+            for saturate in (False, True):
+                got = np.full(n_h, np.nan)
+                hypothesis_log_p(
+                    loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx, lo, hi, index, k,
+                    saturate, np.empty(2 * k), got,
+                )  # fmt: skip
+                np.testing.assert_array_equal(got[:k], expected[index])
+
+
+@pytest.mark.parametrize("estimate_p_tx", [False, True])
 def test_map_hypothesis_is_the_argmax_of_the_log_posterior(estimate_p_tx: bool) -> None:
     rng = np.random.default_rng(7)
     loops = ufunc_loops()
@@ -386,16 +421,25 @@ def test_bayes_loop_computes_missing_fields_as_scipy_and_caches_them() -> None:
 def test_leg_caches_outlive_a_batch_and_keep_within_their_bound() -> None:
     from rfseek.engine.navloop import LegCaches, leg_cache
 
+    def filled(n_hypotheses: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        legs = leg_cache(n_hypotheses)
+        legs[1][-1] = legs[0].shape[0]  # every slot used
+        return legs
+
     one = sum(a.nbytes for a in leg_cache(100))
     pool = LegCaches(max_bytes=2 * one)
     a = pool.take(1, 100)
     b = pool.take(1, 100)  # none idle: a second, fresh cache
     assert a[0] is not b[0]
+    a[1][-1] = a[0].shape[0]  # as if an episode had filled it
     pool.give(1, a)
+    assert pool.nbytes == one  # a full cache counts its table, keys and values
     pool.give(1, b)
+    assert pool.nbytes == one + b[1].nbytes  # an empty one only its table
     assert pool.take(1, 100)[0] is b[0]  # an idle cache of the key is handed out again
+    b[1][-1] = b[0].shape[0]
     pool.give(1, b)
-    pool.give(2, leg_cache(100))  # over the bound: key 1's oldest idle cache goes
+    pool.give(2, filled(100))  # over the bound: key 1's oldest idle cache goes
     assert pool.nbytes == 2 * one
     assert pool.take(1, 100)[0] is b[0]
     assert pool.take(1, 100)[0] is not a[0]  # a was dropped: fresh

@@ -54,6 +54,7 @@ __all__ = [
     "field_at",
     "gemv_cols",
     "gemv_rows",
+    "hypothesis_log_p",
     "log_posterior",
     "map_hypothesis",
     "mean_pathloss_db",
@@ -488,6 +489,80 @@ def saturation_holds(n: int = 1031) -> bool:
     return True
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _known_ptx_log_l(s0: float, s1: float, s2: float, p_tx_dbm: float) -> float:
+    """A hypothesis' log likelihood with P_tx known: −½ (S2 − 2 P S1 + P² S0)."""
+    p = p_tx_dbm
+    return -0.5 * (s2 - 2.0 * p * s1 + p * p * s0)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _quad_log_l(s0: float, s1: float, s2: float) -> float:
+    """The P_tx-free part of a hypothesis' log likelihood with P_tx unknown,
+    −½ (S2 − S1·(S1/S0)) (its maximum over P_tx, at P_tx = S1/S0): an upper bound, the mass
+    term is ≤ 0."""
+    return -0.5 * (s2 - s1 * (s1 / s0))
+
+
+@nb.njit(cache=True, nogil=True)
+def hypothesis_log_p(
+    loops: npt.NDArray[np.int64],
+    s0: float,
+    s1: npt.NDArray[np.float64],
+    s2: npt.NDArray[np.float64],
+    log_prior: npt.NDArray[np.float64],
+    estimate_p_tx: bool,
+    p_tx_dbm: float,
+    lo_dbm: float,
+    hi_dbm: float,
+    index: npt.NDArray[np.int64],
+    k: int,
+    saturate: bool,
+    work: npt.NDArray[np.float64],
+    out: npt.NDArray[np.float64],
+) -> None:
+    """out[j] = the unnormalised log posterior log_l + log prior of hypothesis ``index[j]``
+    (j < k), ``BayesNavigator.log_posterior``'s arithmetic before its normaliser: log_l = 0
+    with no reading (S0 = 0), −½ (S2 − 2 P S1 + P² S0) with P_tx known, and with P_tx
+    unknown −½ (S2 − S1·m) + log max[Φ((hi − m)/s) − Φ((lo − m)/s), 10^−300], m = S1/S0,
+    s = 1/√S0 (ndtr and log by NumPy's and SciPy's loops; ``saturate``: only where not
+    constant, ``ufunc1_unsaturated``). ``work`` holds at least 2·k. Every caller
+    (``log_posterior``, ``map_hypothesis``) takes its per-hypothesis terms from here."""
+    if s0 == 0.0:
+        for j in range(k):
+            out[j] = 0.0 + log_prior[index[j]]
+        return
+    if not estimate_p_tx:
+        for j in range(k):
+            i = index[j]
+            out[j] = _known_ptx_log_l(s0, s1[i], s2[i], p_tx_dbm) + log_prior[i]
+        return
+    s = 1.0 / math.sqrt(s0)
+    zh = work[:k]
+    zl = work[k : 2 * k]
+    for j in range(k):
+        m = s1[index[j]] / s0
+        zh[j] = (hi_dbm - m) / s
+        zl[j] = (lo_dbm - m) / s
+    if saturate:
+        ufunc1_unsaturated(loops, LOOP_NDTR, zh, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+        ufunc1_unsaturated(loops, LOOP_NDTR, zl, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
+    else:
+        ufunc1(loops, LOOP_NDTR, zh, zh, k)
+        ufunc1(loops, LOOP_NDTR, zl, zl, k)
+    for j in range(k):
+        zh[j] = max(zh[j] - zl[j], MASS_FLOOR)
+    if saturate:  # mass lies in [floor, 1]: log 1 = 0, the floor's log once
+        floor = np.full(1, MASS_FLOOR)
+        ufunc1(loops, LOOP_LOG, floor, floor, 1)
+        ufunc1_unsaturated(loops, LOOP_LOG, zh, k, MASS_FLOOR, floor[0], 1.0, 0.0)
+    else:
+        ufunc1(loops, LOOP_LOG, zh, zh, k)
+    for j in range(k):
+        i = index[j]
+        out[j] = (_quad_log_l(s0, s1[i], s2[i]) + zh[j]) + log_prior[i]
+
+
 @nb.njit(cache=True, nogil=True)
 def log_posterior(
     loops: npt.NDArray[np.int64],
@@ -510,42 +585,12 @@ def log_posterior(
     """
     n_h = s1.shape[0]
     log_l = work[:n_h]
-    if s0 == 0.0:
-        for i in range(n_h):
-            log_l[i] = 0.0
-    elif estimate_p_tx:
-        s = 1.0 / math.sqrt(s0)
-        zh = work[n_h : 2 * n_h]
-        zl = work[2 * n_h : 3 * n_h]
-        for i in range(n_h):
-            m = s1[i] / s0
-            zh[i] = (hi_dbm - m) / s
-            zl[i] = (lo_dbm - m) / s
-        if saturate:
-            for z in (zh, zl):
-                ufunc1_unsaturated(
-                    loops, LOOP_NDTR, z, n_h, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0
-                )
-        else:
-            ufunc1(loops, LOOP_NDTR, zh, zh, n_h)
-            ufunc1(loops, LOOP_NDTR, zl, zl, n_h)
-        for i in range(n_h):
-            zh[i] = max(zh[i] - zl[i], MASS_FLOOR)
-        if saturate:  # mass lies in [floor, 1]: log 1 = 0, the floor's log once
-            floor = np.full(1, MASS_FLOOR)
-            ufunc1(loops, LOOP_LOG, floor, floor, 1)
-            ufunc1_unsaturated(loops, LOOP_LOG, zh, n_h, MASS_FLOOR, floor[0], 1.0, 0.0)
-        else:
-            ufunc1(loops, LOOP_LOG, zh, zh, n_h)
-        for i in range(n_h):
-            log_l[i] = -0.5 * (s2[i] - s1[i] * (s1[i] / s0)) + zh[i]
-    else:
-        p = p_tx_dbm
-        for i in range(n_h):
-            log_l[i] = -0.5 * (s2[i] - 2.0 * p * s1[i] + p * p * s0)
+    hypothesis_log_p(
+        loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm,
+        np.arange(n_h), n_h, saturate, work[n_h : 3 * n_h], log_l,
+    )  # fmt: skip
     top = -math.inf
     for i in range(n_h):
-        log_l[i] = log_l[i] + log_prior[i]
         top = max(top, log_l[i])
     shifted = work[3 * n_h : 4 * n_h]
     for i in range(n_h):
@@ -615,23 +660,26 @@ def _unique_max(values: npt.NDArray[np.float64], n: int, exclude: int, below: fl
 
 @nb.njit(cache=True, nogil=True)
 def _known_ptx_map(
+    loops: npt.NDArray[np.int64],
     s0: float,
     s1: npt.NDArray[np.float64],
     s2: npt.NDArray[np.float64],
     log_prior: npt.NDArray[np.float64],
     estimate_p_tx: bool,
     p_tx_dbm: float,
+    work: npt.NDArray[np.float64],
     log_p: npt.NDArray[np.float64],
 ) -> int:
     """The index of a unique maximum of ``log_posterior``'s unnormalised log_l + log prior
-    (P_tx known, or no reading yet: its very arithmetic, into ``log_p``) ahead of every other
-    by ``UNIQUE_MARGIN_REL``; −1 if there is none (ties, near-ties, NaN)."""
+    (P_tx known, or no reading yet: ``hypothesis_log_p``, into ``log_p``) ahead of every
+    other by ``UNIQUE_MARGIN_REL``; −1 if there is none (ties, near-ties, NaN)."""
     n_h = s1.shape[0]
-    p = p_tx_dbm
+    hypothesis_log_p(
+        loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, 0.0, 0.0, np.arange(n_h), n_h,
+        True, work, log_p,
+    )  # fmt: skip
     best = 0
     for i in range(n_h):
-        log_l = 0.0 if s0 == 0.0 else -0.5 * (s2[i] - 2.0 * p * s1[i] + p * p * s0)
-        log_p[i] = log_l + log_prior[i]
         if math.isnan(log_p[i]):
             return -1
         if log_p[i] > log_p[best]:
@@ -641,39 +689,6 @@ def _known_ptx_map(
         return -1
     below = top - UNIQUE_MARGIN_REL * (1.0 + abs(top))
     return best if _unique_max(log_p, n_h, best, below) else -1
-
-
-@nb.njit(cache=True, nogil=True)
-def _ptx_log_l(
-    loops: npt.NDArray[np.int64],
-    s0: float,
-    s: float,
-    quad: npt.NDArray[np.float64],
-    log_prior: npt.NDArray[np.float64],
-    lo_dbm: float,
-    hi_dbm: float,
-    s1: npt.NDArray[np.float64],
-    index: npt.NDArray[np.int64],
-    k: int,
-    log_floor: float,
-    zh: npt.NDArray[np.float64],
-    zl: npt.NDArray[np.float64],
-    log_l: npt.NDArray[np.float64],
-) -> None:
-    """``log_l[j]`` = quad + log[Φ((hi − m)/s) − Φ((lo − m)/s)] + log prior of hypothesis
-    ``index[j]`` (j < k; m = S1/S0): ``log_posterior``'s arithmetic (``zh``, ``zl``: scratch)."""
-    for j in range(k):
-        m = s1[index[j]] / s0
-        zh[j] = (hi_dbm - m) / s
-        zl[j] = (lo_dbm - m) / s
-    ufunc1_unsaturated(loops, LOOP_NDTR, zh, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
-    ufunc1_unsaturated(loops, LOOP_NDTR, zl, k, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
-    for j in range(k):
-        zh[j] = max(zh[j] - zl[j], MASS_FLOOR)
-    ufunc1_unsaturated(loops, LOOP_LOG, zh, k, MASS_FLOOR, log_floor, 1.0, 0.0)
-    for j in range(k):
-        i = index[j]
-        log_l[j] = (quad[i] + zh[j]) + log_prior[i]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -693,7 +708,7 @@ def map_hypothesis(
 ) -> int:
     """``argmax(log_posterior(...))``, the same index; ``out`` (K,) is scratch (where the
     normaliser is computed, the log posterior where it can be the maximum, −inf elsewhere);
-    ``work`` holds at least 6·K.
+    ``work`` holds at least 5·K.
 
     With ``saturate``, the normaliser is skipped where the maximum is unique by a margin:
     log_posterior subtracts one number (the normaliser) from every unnormalised value L,
@@ -711,7 +726,7 @@ def map_hypothesis(
     """
     n_h = s1.shape[0]
     if saturate and not (estimate_p_tx and s0 != 0.0):
-        best = _known_ptx_map(s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, out)
+        best = _known_ptx_map(loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, work, out)
         if best >= 0:
             return best
     if not (estimate_p_tx and saturate and s0 != 0.0):
@@ -720,14 +735,11 @@ def map_hypothesis(
             saturate,
         )  # fmt: skip
         return int(np.argmax(out))
-    s = 1.0 / math.sqrt(s0)
-    quad = work[:n_h]  # −½ (S2 − S1²/S0)
-    bound = work[n_h : 2 * n_h]
+    bound = work[:n_h]  # −½ (S2 − S1²/S0) + log prior ≥ the log posterior (unnormalised)
     best = 0
     has_nan = False
     for i in range(n_h):
-        quad[i] = -0.5 * (s2[i] - s1[i] * (s1[i] / s0))
-        bound[i] = quad[i] + log_prior[i]
+        bound[i] = _quad_log_l(s0, s1[i], s2[i]) + log_prior[i]
         has_nan = has_nan or math.isnan(bound[i])
         if bound[i] > bound[best]:  # the first maximum
             best = i
@@ -737,20 +749,15 @@ def map_hypothesis(
             saturate,
         )  # fmt: skip
         return int(np.argmax(out))
-    floor = np.full(1, MASS_FLOOR)
-    ufunc1(loops, LOOP_LOG, floor, floor, 1)
-    one = np.empty(2)  # the exact log posterior (before normalising) of ``best``
-    m = s1[best] / s0
-    one[0] = (hi_dbm - m) / s
-    one[1] = (lo_dbm - m) / s
-    ufunc1_unsaturated(loops, LOOP_NDTR, one, 2, NDTR_ZERO_BELOW, 0.0, NDTR_ONE_ABOVE, 1.0)
-    one[0] = max(one[0] - one[1], MASS_FLOOR)
-    ufunc1_unsaturated(loops, LOOP_LOG, one, 1, MASS_FLOOR, floor[0], 1.0, 0.0)
-    exact_best = (quad[best] + one[0]) + log_prior[best]
     index = np.empty(n_h, dtype=np.int64)
-    zh = work[2 * n_h : 3 * n_h]
-    zl = work[3 * n_h : 4 * n_h]
-    log_l = work[4 * n_h : 5 * n_h]
+    terms = work[n_h : 3 * n_h]  # hypothesis_log_p's scratch
+    log_l = work[3 * n_h : 4 * n_h]
+    index[0] = best  # the exact log posterior (before normalising) of ``best``
+    hypothesis_log_p(
+        loops, s0, s1, s2, log_prior, True, p_tx_dbm, lo_dbm, hi_dbm, index, 1, True, terms,
+        log_l,
+    )  # fmt: skip
+    exact_best = log_l[0]
     # First the hypotheses whose bound reaches within the margin of ``exact_best``: every
     # other lies below the maximum by more than the margin. Where one of them is the unique
     # maximum by the margin, it is the answer (the same ``log_l`` arithmetic as below).
@@ -760,8 +767,10 @@ def map_hypothesis(
         if bound[i] >= near:
             index[k] = i
             k += 1
-    _ptx_log_l(loops, s0, s, quad, log_prior, lo_dbm, hi_dbm, s1, index, k, floor[0], zh, zl,
-               log_l)  # fmt: skip
+    hypothesis_log_p(
+        loops, s0, s1, s2, log_prior, True, p_tx_dbm, lo_dbm, hi_dbm, index, k, True, terms,
+        log_l,
+    )  # fmt: skip
     first = 0
     for j in range(k):
         if log_l[j] > log_l[first]:
@@ -778,16 +787,18 @@ def map_hypothesis(
         if bound[i] >= cut:
             index[k] = i
             k += 1
-    _ptx_log_l(loops, s0, s, quad, log_prior, lo_dbm, hi_dbm, s1, index, k, floor[0], zh, zl,
-               log_l)  # fmt: skip
+    hypothesis_log_p(
+        loops, s0, s1, s2, log_prior, True, p_tx_dbm, lo_dbm, hi_dbm, index, k, True, terms,
+        log_l,
+    )  # fmt: skip
     top = -math.inf
     for j in range(k):
         top = max(top, log_l[j])
-    packed = zl  # the kept hypotheses' shifted values, then their exp
+    packed = terms  # the kept hypotheses' shifted values, then their exp
     for j in range(k):
         packed[j] = log_l[j] - top
     ufunc1_unsaturated(loops, LOOP_EXP, packed, k, EXP_ZERO_BELOW, 0.0, math.inf, math.inf)
-    shifted = work[5 * n_h : 6 * n_h]
+    shifted = work[4 * n_h : 5 * n_h]
     for i in range(n_h):
         shifted[i] = 0.0
     for j in range(k):

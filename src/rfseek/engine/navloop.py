@@ -44,7 +44,13 @@ from rfseek.agents.texplore_trees import N_ACTIONS
 from rfseek.agents.view import NavigatorView
 from rfseek.draws import draw_index
 from rfseek.radio.site import Site
-from rfseek.world.distance import cached_field, free_cells, grid_dijkstra, store_field
+from rfseek.world.distance import (
+    cached_field,
+    dijkstra_scratch,
+    free_cells,
+    grid_dijkstra_into,
+    store_field,
+)
 from rfseek.world.geometry import HEADING_UX, HEADING_UY
 
 from .kernel import EpisodeParams, episode_scratch, first_step, step
@@ -282,15 +288,17 @@ def _fetch_field(
     edges: npt.NDArray[np.uint8],
     nx: int,
     edge_m: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.int32],
 ) -> npt.NDArray[np.float64]:
     """``geodesic_field`` to ``goal_cell``: from the process's cache (under the GIL), or
-    computed here (``grid_dijkstra``, without it) and then cached."""
+    computed here (``grid_dijkstra_into``, without it; ``scratch``: ``dijkstra_scratch``)
+    and then cached."""
     with nb.objmode(field=_READONLY_FIELD):
         field = _bayes_field(key, goal_cell)
     if field.shape[0] > 0:
         return field
     fresh = np.empty(edges.shape[0])
-    grid_dijkstra(edges, nx, edge_m, goal_cell, fresh)
+    grid_dijkstra_into(edges, nx, edge_m, goal_cell, fresh, scratch)
     with nb.objmode(field=_READONLY_FIELD):
         field = _bayes_store_field(key, goal_cell, fresh)
     return field
@@ -318,9 +326,10 @@ def _block_at(
 # so a leg cache keeps the values of the first legs it meets, and a recurring leg reads them
 # back instead of K·m log10 (the same bits: nothing else changes). The caches outlive a
 # batch (``LegCaches``): a cell runs in many batches, and its legs recur across all of them.
-LEG_CACHE_BYTES = 48 * 2**20  # [B] one leg cache (one per thread that runs an episode)
+# A cache's value rows are reserved (virtual memory) but only its filled slots are written.
+LEG_CACHE_BYTES = 128 * 2**20  # [B] at most, one leg cache (one per thread in an episode)
 LEG_CACHE_MAX_SLOTS = 8192
-LEG_POOL_BYTES = 192 * 2**20  # [B] the idle leg caches one process keeps between episodes
+LEG_POOL_BYTES = 256 * 2**20  # [B] the filled slots of the idle leg caches of one process
 
 
 def leg_cache(n_hypotheses: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
@@ -343,7 +352,7 @@ class LegCaches:
     when it ends, so a cell's batches, and the threads of each, share what earlier episodes
     computed. A cache's values are the bits the episode would compute, so which cache an
     episode gets (thread timing) changes nothing. Idle caches beyond ``max_bytes`` are
-    dropped, those of the least recently used keys first."""
+    dropped (counting their filled slots), those of the least recently used keys first."""
 
     def __init__(self, max_bytes: int) -> None:
         self.max_bytes = max_bytes
@@ -376,7 +385,10 @@ class LegCaches:
 
 
 def _leg_cache_bytes(legs: LegCache) -> int:
-    return sum(int(a.nbytes) for a in legs)
+    """The bytes a leg cache holds: its table, and its filled slots' keys and values."""
+    keys, table, values = legs
+    row = keys.shape[1] * keys.itemsize + values.shape[1] * values.itemsize
+    return int(table.nbytes) + int(table[-1]) * row
 
 
 _LEG_CACHES = LegCaches(LEG_POOL_BYTES)
@@ -466,7 +478,8 @@ def run_bayes_episode(
     last_n_eff = math.nan
     weight, bias = 0.0, 0.0
     goal = cell_index[0]  # a first field, so that the variable has its type
-    field = _fetch_field(key, goal, edges, nx, edge_m)
+    dijkstra = dijkstra_scratch(edges.shape[0], edge_m)
+    field = _fetch_field(key, goal, edges, nx, edge_m, dijkstra)
     feasible = np.zeros(8, dtype=np.bool_)
     ex = np.empty(8)
     ey = np.empty(8)
@@ -522,7 +535,7 @@ def run_bayes_episode(
         )  # fmt: skip
         target = cell_index[best]
         if target != goal:
-            field = _fetch_field(key, target, edges, nx, edge_m)
+            field = _fetch_field(key, target, edges, nx, edge_m, dijkstra)
             goal = target
         feasible_moves(
             p.walls, cell_m, x_nav, y_nav, step_m, p.stop_rule, p.stop_margin_m, feasible, ex, ey

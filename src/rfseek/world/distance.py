@@ -28,12 +28,14 @@ __all__ = [
     "MIN_STEP_M",
     "WallsGrid",
     "cached_field",
+    "dijkstra_scratch",
     "feasible_moves",
     "field_at",
     "free_cell_graph",
     "free_cells",
     "geodesic_field",
     "grid_dijkstra",
+    "grid_dijkstra_into",
     "heading_flight",
     "heading_moves",
     "store_field",
@@ -185,6 +187,20 @@ _STEP_DX = np.array([dx for _, dx in GRID_STEPS])
 
 
 @numba.njit(cache=True, nogil=True)
+def dijkstra_scratch(n_cells: int, edge_m: npt.NDArray[np.float64]) -> npt.NDArray[np.int32]:
+    """Scratch for ``grid_dijkstra_into`` on a grid of ``n_cells`` (reusable across calls):
+    per cell its bucket, previous and next cell; then the bucket heads."""
+    return np.empty(3 * n_cells + _n_buckets(n_cells, edge_m), dtype=np.int32)
+
+
+@numba.njit(cache=True, nogil=True)
+def _n_buckets(n_cells: int, edge_m: npt.NDArray[np.float64]) -> int:
+    """Buckets of width min(edge_m) up to the longest possible path, n·max(edge_m), and
+    a margin for rounding (a larger bucket index is clamped to the last)."""
+    return int((n_cells + 1) * (max(edge_m[0], edge_m[1]) / min(edge_m[0], edge_m[1]))) + 8
+
+
+@numba.njit(cache=True, nogil=True)
 def grid_dijkstra(
     edges: npt.NDArray[np.uint8],
     nx: int,
@@ -192,70 +208,89 @@ def grid_dijkstra(
     target: int,
     dist: npt.NDArray[np.float64],
 ) -> None:
-    """Dijkstra's distances [m] to flat cell ``target`` on the 8-connected free-cell grid
+    """``grid_dijkstra_into`` with scratch of its own."""
+    grid_dijkstra_into(edges, nx, edge_m, target, dist, dijkstra_scratch(edges.shape[0], edge_m))
+
+
+@numba.njit(cache=True, nogil=True)
+def grid_dijkstra_into(
+    edges: npt.NDArray[np.uint8],
+    nx: int,
+    edge_m: npt.NDArray[np.float64],
+    target: int,
+    dist: npt.NDArray[np.float64],
+    scratch: npt.NDArray[np.int32],
+) -> None:
+    """Shortest distances [m] to flat cell ``target`` on the 8-connected free-cell grid
     (``free_cells``: each cell's edge bits; row length ``nx``) into ``dist`` (ny·nx,); +inf
-    where unreachable. The very values of SciPy's ``csgraph.dijkstra`` on
-    ``free_cell_graph``: both settle dist[v] = min over neighbours u of dist[u] + w(u, v),
-    each sum rounded once, and with positive edge lengths that fixed point is unique (the
-    order of relaxations and of ties does not change it; ``tests/world/test_distance.py``
-    checks it on every cell). An indexed binary heap keyed by tentative distance."""
+    where unreachable; ``scratch`` from ``dijkstra_scratch``. The very values of SciPy's
+    ``csgraph.dijkstra`` on ``free_cell_graph``: dist[v] = min over neighbours u of
+    dist[u] + w(u, v), each sum rounded once, is a fixed point with a single solution for
+    positive edge lengths (take the smallest cell where two solutions differ: its
+    predecessor in the smaller one is smaller still, so both agree there, and then at the
+    cell too), so any algorithm that stops only at that fixed point gives its bits, in any
+    order of relaxations and ties (``tests/world/test_distance.py`` checks every cell).
+
+    Here Dial's bucket queue: buckets of the shortest edge's width, scanned in order; a
+    cell is queued in the bucket of its tentative distance (at least the one being
+    scanned), moved when its distance falls, and queued again if it falls after it was
+    scanned (rounding at a bucket's edge), so the loop ends only where no edge can lower
+    any distance: the fixed point. No heap: each step is a few list links."""
     n = edges.shape[0]
+    n_buckets = scratch.shape[0] - 3 * n
+    bucket = scratch[:n]  # a cell's bucket; −1 not queued
+    prev = scratch[n : 2 * n]  # the cell before it in its bucket's list (−1: the head)
+    nxt = scratch[2 * n : 3 * n]
+    head = scratch[3 * n :]
     for i in range(n):
         dist[i] = np.inf
-    heap = np.empty(n, dtype=np.int64)  # cells, a min-heap on their keys
-    key = np.empty(n)  # heap[i]'s tentative distance
-    where = np.full(n, -1, dtype=np.int64)  # a cell's place in the heap; -2 settled
+        bucket[i] = -1
     offset = np.empty(8, dtype=np.int64)
     length = np.empty(8)
     for k in range(8):
         offset[k] = _STEP_DY[k] * nx + _STEP_DX[k]
         length[k] = edge_m[1] if _STEP_DY[k] != 0 and _STEP_DX[k] != 0 else edge_m[0]
+    per_m = 1.0 / min(edge_m[0], edge_m[1])  # [1/m] buckets per metre
     dist[target] = 0.0
-    heap[0], key[0], where[target] = target, 0.0, 0
-    size = 1
-    while size > 0:
-        u = heap[0]
-        du = key[0]
-        where[u] = -2
-        size -= 1
-        if size > 0:  # the last cell to the root, sifted down
-            c, kc = heap[size], key[size]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= size:
-                    break
-                if child + 1 < size and key[child + 1] < key[child]:
-                    child += 1
-                if key[child] < kc:
-                    heap[i], key[i] = heap[child], key[child]
-                    where[heap[i]] = i
-                    i = child
-                else:
-                    break
-            heap[i], key[i], where[c] = c, kc, i
+    head[0] = target
+    bucket[target], prev[target], nxt[target] = 0, -1, -1
+    top = 0  # the last bucket in use (those up to it are reset as they are reached)
+    cur = 0
+    while cur <= top:
+        u = head[cur]
+        if u < 0:
+            cur += 1
+            continue
+        head[cur] = nxt[u]  # u off the front of its bucket
+        if nxt[u] >= 0:
+            prev[nxt[u]] = -1
+        bucket[u] = -1
+        du = dist[u]
         bits = edges[u]
         for k in range(8):
             if not (bits >> k) & 1:
                 continue
             v = u + offset[k]
-            if where[v] == -2:
-                continue
             alt = du + length[k]
             if alt < dist[v]:
                 dist[v] = alt
-                i = where[v]
-                if i < 0:  # a new cell at the bottom
-                    i = size
-                    size += 1
-                while i > 0:  # sifted up
-                    parent = (i - 1) // 2
-                    if key[parent] <= alt:
-                        break
-                    heap[i], key[i] = heap[parent], key[parent]
-                    where[heap[i]] = i
-                    i = parent
-                heap[i], key[i], where[v] = v, alt, i
+                b = bucket[v]
+                if b >= 0:  # out of its old bucket
+                    if prev[v] >= 0:
+                        nxt[prev[v]] = nxt[v]
+                    else:
+                        head[b] = nxt[v]
+                    if nxt[v] >= 0:
+                        prev[nxt[v]] = prev[v]
+                b = min(max(int(alt * per_m), cur), n_buckets - 1)
+                while top < b:  # buckets first used now start empty
+                    top += 1
+                    head[top] = -1
+                first = head[b]
+                nxt[v], prev[v], bucket[v] = first, -1, b
+                if first >= 0:
+                    prev[first] = v
+                head[b] = v
 
 
 _NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9, 2)
