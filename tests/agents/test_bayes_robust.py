@@ -336,7 +336,9 @@ def test_robust_info_planner_flies_to_the_most_informative_point_while_spread() 
     not. With distance made irrelevant (D0 huge) the information phase flies to the reading
     point of most information, which lies near a mode; once one disc holds ``info_mass`` of
     the mass, the committed goal takes over (the mode itself)."""
-    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info")
+    agent = RobustBayesAgent(
+        goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info", info_worth=0.0
+    )
     assert RobustBayesAgent().planner == "commit"  # the default: the committed goal alone
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
@@ -368,7 +370,9 @@ def test_robust_info_planner_flies_to_the_most_informative_point_while_spread() 
 def test_robust_info_planner_never_returns_to_a_point_read() -> None:
     """A leg flown within ``info_read_m`` of a reading point reads it (its shadowing is then
     known): it is never a goal again, and with every point read the committed goal flies."""
-    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info")
+    agent = RobustBayesAgent(
+        goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info", info_worth=0.0
+    )
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
     points = nav._info_tables()[0]
@@ -391,3 +395,74 @@ def test_robust_info_planner_never_returns_to_a_point_read() -> None:
         RobustBayesAgent(info_mass=1.5)
     with pytest.raises(ConfigError, match="info_spacing_m"):
         RobustBayesAgent(info_spacing_m=0.0)
+
+
+def _look_rule(nav: RobustBayesNavigator) -> tuple[float, float, int]:
+    """(the best reading point's mass gain per metre, the committed goal's score, that point)
+    as ``_info_point`` weighs them (session 8's rule, docs/model.md §4.9)."""
+    params = nav.params
+    p = nav.posterior()
+    found = nav._disc @ p
+    here = geodesic_field(nav.plan, nav._cell_at(nav.x_m, nav.y_m))
+    points = nav._info_tables()[0]
+    info = nav.information(p)
+    dist = here[nav.grid.cell_index[points]]
+    best = int(np.argmax(info / (dist + params.travel_offset_m)))
+    gain = found.max() * math.expm1(info[best]) / (dist[best] + params.travel_offset_m)
+    commit = float(np.max(found / (here[nav.grid.cell_index] + params.travel_offset_m)))
+    return float(gain), commit, best
+
+
+def test_robust_info_planner_commits_when_looking_does_not_pay() -> None:
+    """Two equal modes: one reading tells at most one bit (I ≤ log 2), which at most doubles
+    the densest disc's mass, so with distance made irrelevant the look is never worth more
+    than committing: the committed goal flies although no disc holds ``info_mass``. Without
+    the rule (``info_worth`` 0, session 7's) the same posterior sends the UAV to look."""
+    agent = RobustBayesAgent(goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info")
+    assert agent.info_worth == 1.0
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    xy = nav.grid.xy_m
+    west = int(np.argmin(np.hypot(xy[:, 0] - 2.0, xy[:, 1] - 9.0)))
+    east = int(np.argmin(np.hypot(xy[:, 0] - 18.0, xy[:, 1] - 9.0)))
+    _point_masses(nav, {west: 1.0, east: 1.0})
+    gain, commit, _ = _look_rule(nav)
+    assert 0.0 < gain < commit
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal is None and nav._goal in (west, east)
+    old = dataclasses.replace(agent, info_worth=0.0).navigator(view, np.random.default_rng(0))
+    _point_masses(old, {west: 1.0, east: 1.0})
+    old.goal_field(np.random.default_rng(1))
+    assert old._info_goal is not None and old._goal is None
+    with pytest.raises(ConfigError, match="info_worth"):
+        RobustBayesAgent(info_worth=-1.0)
+
+
+def test_robust_info_planner_looks_while_a_reading_pays_for_its_detour() -> None:
+    """Many equal modes spread over the floor: a reading splits them into several levels
+    (I > log 2: without shadowing the levels differ by more than the reading's spread), worth
+    more per metre than any one mode; the UAV flies to the reading point. Shrinking every mode
+    but one towards nothing makes committing win again."""
+    agent = RobustBayesAgent(
+        goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info",
+        shadowing_db=0.0, model_sigma_db=0.1,
+    )  # fmt: skip
+    view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
+    nav = agent.navigator(view, np.random.default_rng(0))
+    xy = nav.grid.xy_m
+    spots = ((2.0, 2.0), (2.0, 16.0), (10.0, 9.0), (18.0, 2.0), (18.0, 16.0))
+    picks = [int(np.argmin(np.hypot(xy[:, 0] - x, xy[:, 1] - y))) for x, y in spots]
+    _point_masses(nav, dict.fromkeys(picks, 1.0))
+    gain, commit, best = _look_rule(nav)
+    assert gain > commit and nav.information(nav.posterior()).max() > math.log(2.0)
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal == best and nav._goal is None
+    _point_masses(nav, {picks[0]: 1.0} | dict.fromkeys(picks[1:], 1e-4))
+    gain, commit, _ = _look_rule(nav)
+    assert gain < commit
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_goal is None and nav._goal == picks[0]
+
+
+def test_robust_info_planner_repeats_exactly() -> None:
+    assert_repeats_exactly(RobustBayesAgent(planner="info"))

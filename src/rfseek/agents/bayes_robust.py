@@ -200,6 +200,10 @@ class RobustBayesAgent:
             (*assumed*).
         info_read_m: a reading point within this distance of a leg flown is read (its
             shadowing is then known: about d_corr / 2) [m] (*assumed*).
+        info_worth: planner ``info``: κ, a reading point is flown to only while κ times its
+            expected gain of disc mass per metre exceeds the committed goal's score, else the
+            committed goal flies (session 8; ``_info_point``) [-] (*assumed*: 1, the two on one
+            scale); 0: session 7's rule (look while no disc holds ``info_mass``).
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
@@ -231,6 +235,7 @@ class RobustBayesAgent:
     info_mass: float = 0.25
     info_spacing_m: float = 4.0
     info_read_m: float = 3.0
+    info_worth: float = 1.0
     goal_radius_m: float = 5.0
     travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
@@ -270,6 +275,7 @@ class RobustBayesAgent:
         if not (math.isfinite(self.info_mass) and 0.0 <= self.info_mass <= 1.0):
             raise ConfigError(f"info_mass must be a number in [0, 1], got {self.info_mass!r}")
         check_positive("info_spacing_m", self.info_spacing_m, "m")
+        check_nonnegative("info_worth", self.info_worth)
         check_nonnegative("info_read_m", self.info_read_m, "m")
         check_positive("travel_offset_m", self.travel_offset_m, "m")
         if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
@@ -455,7 +461,7 @@ class RobustBayesNavigator(BayesNavigator):
         graph = free_cell_graph(self.plan)
         here = self._distance_from(self._cell_at(self.x_m, self.y_m), graph)
         if params.planner == "info" and self.map_known and not found.max() >= params.info_mass:
-            point = self._info_point(p, here)
+            point = self._info_point(p, here, found)
             if point is not None:
                 self._goal = None
                 return self._distance_from(point, graph)
@@ -470,7 +476,10 @@ class RobustBayesNavigator(BayesNavigator):
         self._goal = goal
         return self._distance_from(int(self.grid.cell_index[goal]), graph)
 
-    def _info_point(self, p: npt.NDArray[np.float64], here: npt.NDArray[np.float64]) -> int | None:
+    def _info_point(
+        self, p: npt.NDArray[np.float64], here: npt.NDArray[np.float64],
+        found: npt.NDArray[np.float64],
+    ) -> int | None:  # fmt: skip
         """The cell of the reading point to fly to in the information phase, or None (every
         point read, or none informative).
 
@@ -479,6 +488,10 @@ class RobustBayesNavigator(BayesNavigator):
         distance from the UAV, D0 = ``travel_offset_m``: information per metre of flight. Kept,
         as the committed goal is, until another point scores ``switch_ratio`` times more or it
         is read (flown within ``info_read_m``).
+
+        Looked at only while it pays (``info_worth`` κ > 0; session 8): the best point q's
+        expected gain of disc mass per metre, M_max·(e^I(q) − 1) / (D(q) + D0), times κ must
+        exceed the committed goal's score max_c M(c) / (D(c) + D0); else None (commit now).
         """
         params = self.params
         points = self._info_tables()[0]
@@ -492,6 +505,14 @@ class RobustBayesNavigator(BayesNavigator):
         best = int(np.argmax(score))
         if not score[best] > 0.0:
             return None
+        if params.info_worth > 0.0:
+            # Look only while it pays: I nats shrink the posterior's effective support e^H by
+            # e^−I, so the densest disc would hold about e^I times its mass. The reading's gain
+            # of disc mass per metre against the mass the committed goal finds per metre.
+            gain = found.max() * float(np.expm1(info[best])) / (dist[best] + params.travel_offset_m)
+            commit = found / (here[self.grid.cell_index] + params.travel_offset_m)
+            if not params.info_worth * gain > float(commit.max()):
+                return None
         goal = self._info_goal
         if goal is not None and not open_points[goal]:
             goal = None
