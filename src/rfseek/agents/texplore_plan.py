@@ -291,7 +291,8 @@ def _one_state_rollouts(
     value is not needed: the next state is state 0 whatever it is). Without NaN a node's
     best value (a maximum) and the UCB choice (the first largest) do not depend on the
     order they are read in, so the 8 actions are read as one vector (``_uct_lanes``). The
-    N(s) of depth d at rollout r's step is r.
+    N(s) of depth d at rollout r's step is r. A diagonal's choices are all made before its
+    updates (each reads and writes only its own depth).
     """
     size = end + 1
     mix = 1.0 - lam
@@ -303,12 +304,20 @@ def _one_state_rollouts(
     size_u = np.uint64(size)
     counts = visits.view(np.uint64)
     rewards = reward[0]
+    chosen_at = np.empty(max_depth, dtype=np.uint64)  # (D,) a diagonal's choices, by step
     for diagonal in range(n_steps + last):
-        for k in range(max(0, diagonal - last), min(n_steps - 1, diagonal) + 1):
+        first, stop = max(0, diagonal - last), min(n_steps - 1, diagonal) + 1
+        # Every choice of the diagonal first, then every update: a choice reads only its own
+        # depth, which no other step of the diagonal writes, so the ten independent choices
+        # overlap instead of each waiting behind the previous step's update.
+        for k in range(first, stop):
+            base = np.uint64(last - (diagonal - k)) * n_u
+            row = np.uint64(begin + k) * size_u
+            chosen_at[k - first] = ucb_choice8(q, counts, bonus, base, row, scale)
+        for k in range(first, stop):  # k's order: depth d reads up_*[d] before d + 1 writes it
             d = last - (diagonal - k)
             base = np.uint64(d) * n_u
-            row = np.uint64(begin + k) * size_u
-            chosen = ucb_choice8(q, counts, bonus, base, row, scale)
+            chosen = chosen_at[k - first]
             if d == last:
                 ret = rewards[chosen] + gamma * 0.0
             else:
