@@ -6,6 +6,11 @@
 office, T_max 3600 s, thread CPU time of the episode calls only, three passes, the best
 printed last. The same episodes on every commit whose channel draws them alike (4ee5072
 and 122ebe8 both give 3104 epochs for four ``texplore`` episodes).
+
+``... 4 compiled bayes --cold-legs``: ``bayes``' leg caches (which outlive a batch) emptied
+before each pass, so that no pass reads back the legs of the warm-up or of an earlier pass
+(a short batch of new episodes); the fields stay cached after the first pass, as for the
+Python loop.
 """
 
 from __future__ import annotations
@@ -20,7 +25,22 @@ from rfseek.engine.pyloop import run_python_episode
 from rfseek.world import builtin_map
 
 
+def _forget_legs() -> None:
+    """Empty the compiled ``bayes`` loop's idle leg caches (absent before 122ebe8)."""
+    try:
+        from rfseek.engine import navloop
+    except ImportError:
+        return
+    pool = getattr(navloop, "_LEG_CACHES", None)
+    if pool is not None:
+        with pool._lock:
+            pool._idle.clear()
+            pool.nbytes = 0
+
+
 def main(argv: list[str]) -> None:
+    cold_legs = "--cold-legs" in argv
+    argv = [a for a in argv if a != "--cold-legs"]
     n, mode = int(argv[0]), argv[1]
     name = argv[2] if len(argv) > 2 else "texplore"
     spec = EpisodeSpec(plan=builtin_map("office-120x75"), agent=make_agent(name))
@@ -34,6 +54,8 @@ def main(argv: list[str]) -> None:
         assert runner is not None
     best = 0.0
     for rnd in range(3):
+        if cold_legs:
+            _forget_legs()
         cpu_s, epochs = 0.0, 0
         for i in range(n):
             rng = episode_rng(1, i)

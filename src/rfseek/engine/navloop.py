@@ -36,6 +36,13 @@ from rfseek.agents._compiled_bayes import (
     saturation_holds,
     ufunc_loops,
 )
+from rfseek.agents._lazy_bayes import (
+    lazy_applies,
+    lazy_map,
+    lazy_reading_bounds,
+    lazy_state,
+    lazy_sync,
+)
 from rfseek.agents.bayes import BayesAgent, BayesNavigator, fade_stats_db
 from rfseek.agents.gradient import GradientAgent
 from rfseek.agents.texplore import TexploreAgent
@@ -457,10 +464,14 @@ def run_bayes_episode(
     leg_values: npt.NDArray[np.float64],
     edges: npt.NDArray[np.uint8],
     edge_m: npt.NDArray[np.float64],
+    lazy: bool,
 ) -> tuple[float, bool, int, float, int, float, float]:
     """One episode of ``bayes`` / ``bayes-ptx`` (``BayesNavigator``, map known, dB average),
     as ``run_python_episode``; the leg cache (``leg_cache``) is read and filled; ``edges``
-    and ``edge_m``: the navigator plan's ``free_cells``, for the fields it computes."""
+    and ``edge_m``: the navigator plan's ``free_cells``, for the fields it computes.
+    ``lazy`` (with ``saturate``; ``_lazy_bayes.lazy_applies``): each reading waits, per
+    hypothesis, until the MAP can depend on that hypothesis (``lazy_map``), the same bits;
+    the leg cache is then left alone."""
     scratch = episode_scratch(table)
     window = np.empty(p.n_samples)
     step_m = p.speed_mps * p.window_s
@@ -493,6 +504,17 @@ def run_bayes_episode(
     vals = np.empty(8)
     reach = np.empty(8)
     cost = np.empty(8)
+    lazy = lazy and saturate
+    state = lazy_state(n_h, log_prior)  # the waiting readings (_lazy_bayes)
+    applied = np.zeros(n_h, dtype=np.int64)
+    reads = np.empty((256, 6))
+    read_heading = np.empty(256, dtype=np.int64)
+    n_read = 0
+    r_max = 0.0
+    d2_far = (nx * cell_m) ** 2 + (ny * cell_m) ** 2  # [m²] no two points of the floor further
+    bound_scratch = np.empty((5, n_h))
+    replay = np.empty((2 * along_m.shape[0] + 3) * n_h)
+    everyone = np.arange(n_h)
     x_nav, y_nav = p.start_x_m, p.start_y_m
     chosen, x, y, a, flown, redraws, mean, t, s, terminated, truncated = first_step(
         p, table, site, rng, scratch, window
@@ -507,22 +529,41 @@ def run_bayes_episode(
             wb = _fetch_weight(key, n_eff)
             weight, bias = wb[0], wb[1]
             last_n_eff = n_eff
-        leg[0], leg[1], leg[2] = x_nav, y_nav, flown
-        leg_bits[3] = a
-        slot, found = _leg_slot(leg_keys, leg_table, leg_bits, True)
-        if found:
-            pathloss = leg_values[slot]
+        if lazy and not (math.isfinite(weight) and math.isfinite(bias) and math.isfinite(mean)):
+            lazy_sync(loops, hx, hy, along_m, lines, reads, read_heading, n_read, s1, s2,
+                      applied, everyone, n_h, replay)  # fmt: skip
+            lazy = False  # every hypothesis up to date: the rest of the episode at once
+        if lazy:
+            if n_read == reads.shape[0]:
+                reads = np.concatenate((reads, np.empty_like(reads)))
+                read_heading = np.concatenate((read_heading, np.empty_like(read_heading)))
+            reads[n_read, 0], reads[n_read, 1], reads[n_read, 2] = x_nav, y_nav, flown
+            reads[n_read, 3], reads[n_read, 4], reads[n_read, 5] = weight, bias, mean
+            read_heading[n_read] = a
+            n_read += 1
+            s0_before = s0
+            s0 += weight
+            r_max = max(r_max, lazy_reading_bounds(
+                hx, hy, along_m, lines, x_nav, y_nav, a, flown, weight, bias, mean,
+                estimate_p_tx, p_tx_dbm, s0_before, s0, d2_far, state, bound_scratch,
+            ))  # fmt: skip
         else:
-            pathloss = leg_values[slot] if slot >= 0 else computed
-            mean_pathloss_db(
-                loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a], HEADING_UY[a],
-                flown, work, pathloss,
-            )  # fmt: skip
-        s0 += weight
-        for i in range(n_h):
-            resid = mean - (bias - pathloss[i])
-            s1[i] += weight * resid
-            s2[i] += weight * resid * resid
+            leg[0], leg[1], leg[2] = x_nav, y_nav, flown
+            leg_bits[3] = a
+            slot, found = _leg_slot(leg_keys, leg_table, leg_bits, True)
+            if found:
+                pathloss = leg_values[slot]
+            else:
+                pathloss = leg_values[slot] if slot >= 0 else computed
+                mean_pathloss_db(
+                    loops, hx, hy, along_m, lines, x_nav, y_nav, HEADING_UX[a],
+                    HEADING_UY[a], flown, work, pathloss,
+                )  # fmt: skip
+            s0 += weight
+            for i in range(n_h):
+                resid = mean - (bias - pathloss[i])
+                s1[i] += weight * resid
+                s2[i] += weight * resid * resid
         x_nav, y_nav = x, y
         visits[_block_at(block_of_cell, ny, nx, cell_m, x_nav, y_nav) + 1] += 1
         epochs += 1
@@ -531,10 +572,17 @@ def run_bayes_episode(
         if terminated or truncated:
             break
         # BayesNavigator.choose: descend the geodesic field to the MAP hypothesis.
-        best = map_hypothesis(
-            loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
-            log_post, saturate,
-        )  # fmt: skip
+        if lazy:
+            best = lazy_map(
+                loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
+                log_post, state, applied, n_read, r_max, reads, read_heading, hx, hy, along_m,
+                lines, replay,
+            )  # fmt: skip
+        else:
+            best = map_hypothesis(
+                loops, s0, s1, s2, log_prior, estimate_p_tx, p_tx_dbm, lo_dbm, hi_dbm, work,
+                log_post, saturate,
+            )  # fmt: skip
         target = cell_index[best]
         if target != goal:
             field = _fetch_field(key, target, edges, nx, edge_m, dijkstra)
@@ -605,8 +653,10 @@ def run_bayes_episode(
     return t, terminated, epochs, metres, total_redraws, final, state1_t
 
 
-def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None:
-    """The compiled loop of a ``BayesAgent`` record (map known, dB average), or None."""
+def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent, lazy: bool = True) -> CompiledRunner | None:
+    """The compiled loop of a ``BayesAgent`` record (map known, dB average), or None;
+    ``lazy``: readings wait where the MAP does not need them (``_lazy_bayes``), where the
+    bounds hold (the same episodes either way)."""
     view = spec.navigator_view
     if not agent.map_known or view.channel.average != "db":
         return None
@@ -625,6 +675,7 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
     lo, hi = (float(v) for v in agent.p_tx_range_dbm)
     saturate = saturation_holds()
     edges, edge_m = free_cells(nav.plan)
+    lazy = lazy and saturate and lazy_applies(lines)
 
     def run(
         p: EpisodeParams, table: npt.NDArray[np.float64], site: Site | None,
@@ -636,7 +687,7 @@ def _bayes_runner(spec: EpisodeSpec, agent: BayesAgent) -> CompiledRunner | None
                 p, table, site, rng, key, loops, hx, hy, grid.log_prior, grid.cell_index,
                 grid.block_of_cell, nav._along_m, lines, spatial, float(nav.decorrelation_m),
                 bool(agent.estimate_p_tx), float(nav.p_tx_dbm), lo, hi,
-                float(agent.revisit_penalty), saturate, *legs, edges, edge_m,
+                float(agent.revisit_penalty), saturate, *legs, edges, edge_m, lazy,
             )  # fmt: skip
         finally:
             _LEG_CACHES.give(key, legs)
