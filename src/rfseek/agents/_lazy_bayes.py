@@ -17,17 +17,19 @@ its current value. In exact arithmetic on the stored sums, a reading r (weight w
 hypothesis' log likelihood with P_tx known by ½·w·(r − P)² and the P_tx-free part with P_tx
 unknown, −½·(S2 − S1²/S0), by ½·(S0·w/S0')·(r − m)² (Welford's update, m = S1/S0 before the
 reading, S0' = S0 + w after): never raises it. For a waiting reading, r = P̄ − (b − PL̄)
-lies in an interval known without the log10 of the leg's K·m points: the squared distances
-from a hypothesis to the leg's points lie between its squared distance to the leg segment
-and the larger of those to the segment's ends (d² along a line is convex), log10 is
-monotone and bounded on each 1/1024 of an octave by a table (``LOG10_STEPS``), and the path
-loss is increasing in log10 d² (slopes ≥ 0). So each waiting reading adds a lower bound of
-the drop to ``drop``, and a hypothesis whose value at its last update, less that bound,
-plus a slack for every rounding on the way (``SLACK_REL``: 10⁵ times the worst case) is
-below the threshold the MAP's answer depends on is left waiting; the others are brought up
-to date and evaluated exactly. Where the answer needs more than the hypotheses near the top
-(ties, near-ties, a non-finite value), every hypothesis is brought up to date and the
-original ``map_hypothesis`` runs on the full arrays.
+lies in an interval known without the log10 of the leg's K·m points: PL̄ = a + b·Σ w_j
+log10 d²_j, and g(s) = log10 d²(s) along the leg stays within ½·max|g''|·Σ w_j (s_j − s̄)²
+of g at the points' weighted mean s̄ (Taylor; |g''| ≤ (2/ln 10)/min d², the squared
+distance to the leg segment), with log10 of that one squared distance by a quintic in the
+mantissa (error below ``LOG2_ERR``); a hypothesis within the floor d_min of the leg takes
+the loss at the floor and at the far end of the floor plan. Each waiting reading adds a
+lower bound of the drop to ``drop`` (and, P_tx unknown, moves an interval of m), and a
+hypothesis whose value at its last update, less that bound, plus a slack for every rounding
+on the way (``SLACK_REL``, ``BOUND_REL``: 10⁵ times the worst case), plus (P_tx unknown) a
+bound on its log mass term from m's interval, is below the threshold the MAP's answer
+depends on, waits; the others are brought up to date and evaluated exactly. Where the
+answer needs more (ties, near-ties, a non-finite value), every hypothesis is brought up to
+date and the original ``map_hypothesis`` runs on the full arrays.
 """
 
 from __future__ import annotations
