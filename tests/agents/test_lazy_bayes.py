@@ -57,13 +57,14 @@ def test_lazy_applies_to_one_line_with_a_floor_only() -> None:
     assert not lazy_applies(np.array([15.3, 18.8, 15.3, 18.8, 0.0, 0.0]))  # no floor
 
 
-def _hypotheses(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A grid of hypotheses over 40 m × 30 m, twins included (the same point twice)."""
+def _hypotheses(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A grid of hypotheses over 40 m × 30 m, with 6 twins (the same point twice): (x, y,
+    (6, 2) indices of each twin pair)."""
     xs, ys = np.meshgrid(np.arange(0.5, 40.0, 1.3), np.arange(0.5, 30.0, 1.3))
     hx, hy = xs.ravel()[:n].copy(), ys.ravel()[:n].copy()
-    twins = rng.choice(n, 12, replace=False)
-    hx[twins[:6]], hy[twins[:6]] = hx[twins[6:]], hy[twins[6:]]
-    return hx, hy
+    twins = rng.choice(n, 12, replace=False).reshape(6, 2)
+    hx[twins[:, 1]], hy[twins[:, 1]] = hx[twins[:, 0]], hy[twins[:, 0]]
+    return hx, hy, twins
 
 
 @pytest.mark.parametrize("estimate_p_tx", [False, True])
@@ -73,7 +74,7 @@ def test_reading_bounds_contain_each_hypothesis_residual_and_drop(estimate_p_tx:
     below the drop of its exact sufficient statistics."""
     rng = np.random.default_rng(21)
     loops = ufunc_loops()
-    hx, hy = _hypotheses(rng, 600)
+    hx, hy, _ = _hypotheses(rng, 600)
     n_h = hx.shape[0]
     work = np.empty(2 * n_h * ALONG_M.shape[0])
     pl = np.empty(n_h)
@@ -123,13 +124,12 @@ def test_reading_bounds_contain_each_hypothesis_residual_and_drop(estimate_p_tx:
 
 
 def _episode_like(
-    rng: np.random.Generator, n_h: int, estimate_p_tx: bool, readings: int
+    rng: np.random.Generator, n_h: int, estimate_p_tx: bool, readings: int, src: int
 ) -> list[tuple[float, float, int, float, float, float, float]]:
-    """Readings of a UAV flying 1 m legs towards a source at a hypothesis (x0, y0, heading,
-    flown, weight, bias, mean)."""
-    hx, hy = _hypotheses(np.random.default_rng(5), n_h)
+    """Readings of a UAV flying 1 m legs towards a source at hypothesis ``src`` (x0, y0,
+    heading, flown, weight, bias, mean)."""
+    hx, hy, _ = _hypotheses(np.random.default_rng(5), n_h)
     loops = ufunc_loops()
-    src = int(rng.integers(n_h))
     p_tx = float(rng.uniform(-15.0, 15.0)) if estimate_p_tx else P_TX_DBM
     x, y = 2.0, 2.0
     out = []
@@ -158,13 +158,16 @@ def test_lazy_map_is_map_hypothesis_and_the_statistics_the_same_bits(
     """Readings folded in at once (``map_hypothesis``) against waiting ones (``lazy_map``),
     MAP by MAP: the same index; each hypothesis brought up to date holds the very bits of
     the full evaluation, and so does every one once all are brought up to date at the end.
-    The prior is flat on twins (ties: the full evaluation) and random elsewhere."""
+    The prior is random but equal on twins; with seed 1 the source is a twin (the MAP ties
+    with its twin: the full evaluation)."""
     rng = np.random.default_rng(seed)
     loops = ufunc_loops()
     n_h = 500
-    hx, hy = _hypotheses(np.random.default_rng(5), n_h)
+    hx, hy, twins = _hypotheses(np.random.default_rng(5), n_h)
     log_prior = np.log(rng.dirichlet(np.ones(n_h) * 5.0))
-    readings = _episode_like(rng, n_h, estimate_p_tx, 160)
+    log_prior[twins[:, 1]] = log_prior[twins[:, 0]]
+    src = int(twins[0, 0]) if seed == 1 else int(rng.integers(n_h))
+    readings = _episode_like(rng, n_h, estimate_p_tx, 160, src)
     m = ALONG_M.shape[0]
     full = {"s1": np.zeros(n_h), "s2": np.zeros(n_h)}
     s1, s2 = np.zeros(n_h), np.zeros(n_h)
@@ -178,7 +181,7 @@ def test_lazy_map_is_map_hypothesis_and_the_statistics_the_same_bits(
     work, out = np.empty(6 * n_h), np.empty(n_h)
     work_full, out_full = np.empty(6 * n_h), np.empty(n_h)
     pl, leg_work = np.empty(n_h), np.empty(2 * n_h * m)
-    r_max, waited = 0.0, 0
+    r_max, waited, everyone_at_once = 0.0, 0, 0
     for k, (x0, y0, a, flown, weight, bias, mean) in enumerate(readings):
         mean_pathloss_db(loops, hx, hy, ALONG_M, LINES, x0, y0, HEADING_UX[a], HEADING_UY[a],
                          flown, leg_work, pl)  # fmt: skip
@@ -207,7 +210,10 @@ def test_lazy_map_is_map_hypothesis_and_the_statistics_the_same_bits(
         np.testing.assert_array_equal(s1[done], full["s1"][done])
         np.testing.assert_array_equal(s2[done], full["s2"][done])
         waited += int(np.sum(~done))
-    assert waited > 0.5 * n_h * len(readings)  # most readings did wait
+        everyone_at_once += bool(done.all())
+    share = 0.1 if seed == 1 else 0.5  # with the tie, from then on every MAP has them all
+    assert waited > share * n_h * len(readings)  # many readings did wait
+    assert seed != 1 or everyone_at_once > 10  # the tie took the full evaluation
     lazy_sync(loops, hx, hy, ALONG_M, LINES, reads, heading, len(readings), s1, s2, applied,
               np.arange(n_h), n_h, replay)  # fmt: skip
     np.testing.assert_array_equal(s1, full["s1"])
@@ -221,9 +227,9 @@ def test_lazy_map_upper_bounds_every_waiting_log_posterior(estimate_p_tx: bool) 
     rng = np.random.default_rng(8)
     loops = ufunc_loops()
     n_h = 500
-    hx, hy = _hypotheses(np.random.default_rng(5), n_h)
+    hx, hy, _ = _hypotheses(np.random.default_rng(5), n_h)
     log_prior = np.full(n_h, -math.log(n_h))
-    readings = _episode_like(rng, n_h, estimate_p_tx, 120)
+    readings = _episode_like(rng, n_h, estimate_p_tx, 120, int(rng.integers(n_h)))
     m = ALONG_M.shape[0]
     f1, f2, s1, s2 = np.zeros(n_h), np.zeros(n_h), np.zeros(n_h), np.zeros(n_h)
     s0, r_max = 0.0, 0.0
