@@ -11,7 +11,7 @@ import pytest
 from rfseek.agents import BayesAgent, RobustBayesAgent, WallGrid, make_agent
 from rfseek.agents.base import EpochResult
 from rfseek.agents.bayes import BayesNavigator, fade_stats_db
-from rfseek.agents.bayes_robust import RobustBayesNavigator, walls_to_points
+from rfseek.agents.bayes_robust import RobustBayesNavigator, entropy_nats, walls_to_points
 from rfseek.engine import EpisodeSpec, run_batch
 from rfseek.errors import ConfigError
 from rfseek.radio import Channel
@@ -466,3 +466,41 @@ def test_robust_info_planner_looks_while_a_reading_pays_for_its_detour() -> None
 
 def test_robust_info_planner_repeats_exactly() -> None:
     assert_repeats_exactly(RobustBayesAgent(planner="info"))
+
+
+def test_robust_info_planner_waits_for_the_readings_to_move_the_posterior() -> None:
+    """``info_after_nats`` Δ: on the flat prior (no reading yet) the committed goal flies; the
+    information phase opens once the entropy has fallen Δ below the prior's, and stays open.
+    Five equal modes (which send the UAV to look: the test above) with Δ just above their
+    entropy drop commit, with Δ just below it look."""
+    base = RobustBayesAgent(
+        goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info",
+        shadowing_db=0.0, model_sigma_db=0.1,
+    )  # fmt: skip
+    assert base.info_after_nats == 0.0
+    view = EpisodeSpec(plan=TOY, agent=base).navigator_view
+    probe = base.navigator(view, np.random.default_rng(0))
+    xy = probe.grid.xy_m
+    spots = ((2.0, 2.0), (2.0, 16.0), (10.0, 9.0), (18.0, 2.0), (18.0, 16.0))
+    picks = [int(np.argmin(np.hypot(xy[:, 0] - x, xy[:, 1] - y))) for x, y in spots]
+    prior = np.exp(probe.grid.log_prior)
+    drop = entropy_nats(prior / prior.sum()) - math.log(5.0)  # five equal modes
+    assert drop > 1.0
+    for delta, looks in ((drop + 0.05, False), (drop - 0.05, True)):
+        agent = dataclasses.replace(base, info_after_nats=delta)
+        nav = agent.navigator(view, np.random.default_rng(0))
+        nav.goal_field(np.random.default_rng(1))  # flat: commit
+        assert nav._info_goal is None and nav._goal is not None and not nav._info_open
+        _point_masses(nav, dict.fromkeys(picks, 1.0))
+        nav.goal_field(np.random.default_rng(1))
+        assert (nav._info_goal is not None) is looks and nav._info_open is looks
+    # Once open it stays open: back on a flatter posterior (two of the modes), it still looks.
+    _point_masses(nav, dict.fromkeys(picks[:2], 1.0) | dict.fromkeys(picks[2:], 0.5))
+    nav.goal_field(np.random.default_rng(1))
+    assert nav._info_open and nav._info_goal is not None
+    with pytest.raises(ConfigError, match="info_after_nats"):
+        RobustBayesAgent(info_after_nats=-0.5)
+
+
+def test_robust_info_planner_with_a_gate_repeats_exactly() -> None:
+    assert_repeats_exactly(RobustBayesAgent(planner="info", info_after_nats=0.5))

@@ -146,6 +146,12 @@ def walls_to_points(
     return out
 
 
+def entropy_nats(p: npt.NDArray[np.float64]) -> float:
+    """Entropy −Σ p·log p [nats] of a normalised probability vector (0·log 0 = 0)."""
+    q = p[p > 0.0]
+    return float(-(q @ np.log(q)))
+
+
 def searched_radius_m(params: RobustBayesAgent, view: NavigatorView) -> float | None:
     """Distance [m] from a leg's segment within which a hypothesis is searched, or None.
 
@@ -204,6 +210,10 @@ class RobustBayesAgent:
             expected gain of disc mass per metre exceeds the committed goal's score, else the
             committed goal flies (session 8; ``_info_point``) [-] (*assumed*: 1, the two on one
             scale); 0: session 7's rule (look while no disc holds ``info_mass``).
+        info_after_nats: planner ``info``: Δ, the information phase opens only once the
+            readings have taken this much entropy off the prior, H(prior) − H(posterior) ≥ Δ
+            (session 9; before that, and on a flat posterior the same for every placement,
+            the committed goal flies) [nats] (*assumed*); 0: from the first epoch.
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
@@ -236,6 +246,7 @@ class RobustBayesAgent:
     info_spacing_m: float = 4.0
     info_read_m: float = 3.0
     info_worth: float = 1.0
+    info_after_nats: float = 0.0
     goal_radius_m: float = 5.0
     travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
@@ -276,6 +287,7 @@ class RobustBayesAgent:
             raise ConfigError(f"info_mass must be a number in [0, 1], got {self.info_mass!r}")
         check_positive("info_spacing_m", self.info_spacing_m, "m")
         check_nonnegative("info_worth", self.info_worth)
+        check_nonnegative("info_after_nats", self.info_after_nats, "nats")
         check_nonnegative("info_read_m", self.info_read_m, "m")
         check_positive("travel_offset_m", self.travel_offset_m, "m")
         if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
@@ -368,6 +380,7 @@ class RobustBayesNavigator(BayesNavigator):
         self._goal: int | None = None  # committed hypothesis (planner = "commit")
         self._info_goal: int | None = None  # reading point of the information phase
         self._info_read: npt.NDArray[np.bool_] | None = None  # (Q,) reading points read
+        self._info_open = params.info_after_nats == 0.0  # the information phase may start
         if params.planner == "info" and self.map_known:
             self._info_read = np.zeros(self._info_tables()[0].shape[0], dtype=np.bool_)
         self._goal_fields: dict[int, npt.NDArray[np.float64]] = {}
@@ -461,7 +474,7 @@ class RobustBayesNavigator(BayesNavigator):
         graph = free_cell_graph(self.plan)
         here = self._distance_from(self._cell_at(self.x_m, self.y_m), graph)
         if params.planner == "info" and self.map_known and not found.max() >= params.info_mass:
-            point = self._info_point(p, here, found)
+            point = self._info_point(p, here, found) if self._opened(p) else None
             if point is not None:
                 self._goal = None
                 return self._distance_from(point, graph)
@@ -475,6 +488,16 @@ class RobustBayesNavigator(BayesNavigator):
             goal = best
         self._goal = goal
         return self._distance_from(int(self.grid.cell_index[goal]), graph)
+
+    def _opened(self, p: npt.NDArray[np.float64]) -> bool:
+        """Whether the information phase may run (``info_after_nats`` Δ; session 9): once the
+        posterior's entropy has fallen Δ below the prior's, and from then on."""
+        if not self._info_open:
+            prior = np.exp(self.grid.log_prior - self.grid.log_prior.max())
+            prior /= prior.sum()
+            drop = entropy_nats(prior) - entropy_nats(p)
+            self._info_open = bool(drop >= self.params.info_after_nats)
+        return self._info_open
 
     def _info_point(
         self, p: npt.NDArray[np.float64], here: npt.NDArray[np.float64],
