@@ -339,7 +339,7 @@ def test_robust_info_planner_flies_to_the_most_informative_point_while_spread() 
     agent = RobustBayesAgent(
         goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info", info_worth=0.0
     )
-    assert RobustBayesAgent().planner == "commit"  # the default: the committed goal alone
+    assert RobustBayesAgent().planner == "info"  # the default since session 9
     view = EpisodeSpec(plan=TOY, agent=agent).navigator_view
     nav = agent.navigator(view, np.random.default_rng(0))
     xy = nav.grid.xy_m
@@ -465,7 +465,7 @@ def test_robust_info_planner_looks_while_a_reading_pays_for_its_detour() -> None
 
 
 def test_robust_info_planner_repeats_exactly() -> None:
-    assert_repeats_exactly(RobustBayesAgent(planner="info"))
+    assert_repeats_exactly(RobustBayesAgent(planner="info", info_after_nats=0.0))
 
 
 def test_robust_info_planner_waits_for_the_readings_to_move_the_posterior() -> None:
@@ -475,9 +475,9 @@ def test_robust_info_planner_waits_for_the_readings_to_move_the_posterior() -> N
     entropy drop commit, with Δ just below it look."""
     base = RobustBayesAgent(
         goal_radius_m=0.25, travel_offset_m=1e9, info_mass=0.9, planner="info",
-        shadowing_db=0.0, model_sigma_db=0.1,
+        shadowing_db=0.0, model_sigma_db=0.1, info_after_nats=0.0,
     )  # fmt: skip
-    assert base.info_after_nats == 0.0
+    assert RobustBayesAgent().info_after_nats == 0.5  # the default since session 9
     view = EpisodeSpec(plan=TOY, agent=base).navigator_view
     probe = base.navigator(view, np.random.default_rng(0))
     xy = probe.grid.xy_m
@@ -502,5 +502,5 @@ def test_robust_info_planner_waits_for_the_readings_to_move_the_posterior() -> N
         RobustBayesAgent(info_after_nats=-0.5)
 
 
-def test_robust_info_planner_with_a_gate_repeats_exactly() -> None:
-    assert_repeats_exactly(RobustBayesAgent(planner="info", info_after_nats=0.5))
+def test_robust_commit_planner_repeats_exactly() -> None:
+    assert_repeats_exactly(RobustBayesAgent(planner="commit"))

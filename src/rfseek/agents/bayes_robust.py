@@ -54,18 +54,21 @@ cell (with the map: shared by a process's navigators on the same plan).
   sample (NaN in ``samples_dbm``) says "below S" (``fold_censored``); an epoch with none
   received adds only that term, a partial one its received samples' reading as well.
 
-Planning (``planner = "info"``, an option since session 7; not the default, because the
-robustness study's near-room source takes it about twice as long as ``commit``): while the
-posterior is spread — no goal disc holds ``info_mass`` of it — the UAV flies to look, not to a
-guess: to the reading point (a lattice of ``info_spacing_m``) of most information per metre,
-I(q) / (D(q) + D0), I(q) the mutual information between a reading at q and the source's position
-under the posterior (each hypothesis predicting with its own P0 and most likely triple;
-``information``), a point read once flown within ``info_read_m`` (its shadowing is then known)
-and never chosen again. From a corridor crossing the level tells apart the hypotheses in line of
-sight down both corridors from those behind walls, which the readings along one aisle cannot.
-Once a disc holds ``info_mass``, the committed goal below flies (``commit``).
+Planning (``planner = "info"``, the default since session 9; an option since session 7): once
+the readings have moved the posterior off the flat prior (its entropy ``info_after_nats`` below
+the prior's; before that, on a posterior that is the same wherever the source is, the committed
+goal flies) and while it is spread — no goal disc holds ``info_mass`` of it — the UAV flies to
+look, not to a guess: to the reading point (a lattice of ``info_spacing_m``) of most
+information per metre, I(q) / (D(q) + D0), I(q) the mutual information between a reading at q
+and the source's position under the posterior (each hypothesis predicting with its own P0 and
+most likely triple; ``information``), a point read once flown within ``info_read_m`` (its
+shadowing is then known) and never chosen again, and only while the look pays more than
+committing (``info_worth``). From a corridor crossing the level tells apart the hypotheses in
+line of sight down both corridors from those behind walls, which the readings along one aisle
+cannot. Otherwise the committed goal below flies (``commit``). Chosen over ``commit`` on
+held-out source placements (``benchmarks/placements.py``; docs/model.md §4.9).
 
-Committed goal (``planner = "commit"``, the default): neither towards the MAP hypothesis, which
+Committed goal (``planner = "commit"``, the default before session 9): neither towards the MAP hypothesis, which
 under model mismatch is for most of the flight a wrong one near the UAV, nor down the
 posterior's expected distance, whose minimum lies *between* two modes (the UAV hovered there):
 it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass
@@ -194,9 +197,10 @@ class RobustBayesAgent:
             ``intercept_range_db`` [m] (*assumed*).
         revisit_block_m: a reading is weighted 1/(1 + k), k the earlier readings whose leg
             middle fell in the same square of this side [m] (*assumed*); 0: off.
-        planner: ``commit`` by default; ``info`` (while the posterior is spread, fly to the reading
-            point of most information per metre, then as ``commit``: ``info_mass``,
-            ``info_spacing_m``, ``info_read_m``), ``commit`` (fly to a committed goal: the most mass
+        planner: ``info`` by default (session 9; ``commit`` before): while the posterior is
+            spread, fly to the reading point of most information per metre, then as
+            ``commit``: ``info_mass``, ``info_spacing_m``, ``info_read_m``, ``info_worth``,
+            ``info_after_nats``; ``commit`` (fly to a committed goal: the most mass
             found per metre, ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected``
             (descend the posterior's expected geodesic distance, estimated from ``plan_samples``
             draws re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
@@ -213,7 +217,8 @@ class RobustBayesAgent:
         info_after_nats: planner ``info``: Δ, the information phase opens only once the
             readings have taken this much entropy off the prior, H(prior) − H(posterior) ≥ Δ
             (session 9; before that, and on a flat posterior the same for every placement,
-            the committed goal flies) [nats] (*assumed*); 0: from the first epoch.
+            the committed goal flies) [nats] (*assumed*: 0.5, chosen over 1 on the tuning
+            placements of ``benchmarks/placements.py``); 0: from the first epoch (session 8).
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
@@ -241,12 +246,12 @@ class RobustBayesAgent:
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     revisit_block_m: float = 2.0
-    planner: str = "commit"
+    planner: str = "info"
     info_mass: float = 0.25
     info_spacing_m: float = 4.0
     info_read_m: float = 3.0
     info_worth: float = 1.0
-    info_after_nats: float = 0.0
+    info_after_nats: float = 0.5
     goal_radius_m: float = 5.0
     travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
@@ -326,7 +331,7 @@ class RobustBayesAgent:
 
 class RobustBayesNavigator(BayesNavigator):
     """One episode of the robust localizer: the (n_LOS, n, L_w, P0)-marginal filter and its
-    committed-goal planner."""
+    planner (the information phase, then the committed goal)."""
 
     params: RobustBayesAgent  # type: ignore[assignment]
     s0: npt.NDArray[np.float64]  # type: ignore[assignment]  # (K, J): per hypothesis and triple
@@ -426,8 +431,8 @@ class RobustBayesNavigator(BayesNavigator):
     def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """(ny·nx,) the field the planner descends [m].
 
-        ``commit`` (the default): the geodesic distance to the committed goal
-        (``_commit_field``). ``map``: to the MAP hypothesis (``bayes``'s). ``expected``: the
+        ``info`` (the default) and ``commit``: the geodesic distance to the committed goal or,
+        in the information phase, to a reading point (``_commit_field``). ``map``: to the MAP hypothesis (``bayes``'s). ``expected``: the
         mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
         replacement; without the map, among those not on a learned wall), re-drawn every
         ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
