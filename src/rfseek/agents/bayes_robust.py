@@ -68,15 +68,16 @@ line of sight down both corridors from those behind walls, which the readings al
 cannot. Otherwise the committed goal below flies (``commit``). Chosen over ``commit`` on
 held-out source placements (``benchmarks/placements.py``; docs/model.md §4.9).
 
-Committed goal (``planner = "commit"``, the default before session 9): neither towards the MAP hypothesis, which
-under model mismatch is for most of the flight a wrong one near the UAV, nor down the
-posterior's expected distance, whose minimum lies *between* two modes (the UAV hovered there):
-it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass
-within ``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 = ``travel_offset_m`` —,
-and keeps it until another scores ``switch_ratio`` times more (``goal_field``). The rest of the
-planner — feasible headings, revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s.
-``planner = "expected"``: the mean geodesic distance to ``plan_samples`` posterior draws
-re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``bayes``'s."""
+Committed goal (``planner = "commit"``, the default before session 9): neither towards the
+MAP hypothesis, which under model mismatch is for most of the flight a wrong one near the UAV,
+nor down the posterior's expected distance, whose minimum lies *between* two modes (the UAV
+hovered there): it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the
+posterior mass within ``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 =
+``travel_offset_m`` —, and keeps it until another scores ``switch_ratio`` times more
+(``goal_field``). The rest of the planner — feasible headings, revisit penalty, look-ahead —
+and ``map_known`` are ``bayes``'s. ``planner = "expected"``: the mean geodesic distance to
+``plan_samples`` posterior draws re-drawn every ``resample_epochs`` epochs (the previous
+design); ``"map"``: ``bayes``'s."""
 
 from __future__ import annotations
 
@@ -432,11 +433,12 @@ class RobustBayesNavigator(BayesNavigator):
         """(ny·nx,) the field the planner descends [m].
 
         ``info`` (the default) and ``commit``: the geodesic distance to the committed goal or,
-        in the information phase, to a reading point (``_commit_field``). ``map``: to the MAP hypothesis (``bayes``'s). ``expected``: the
-        mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
-        replacement; without the map, among those not on a learned wall), re-drawn every
-        ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
-        the posterior's expected distance, so a diffuse posterior is not chased mode by mode.
+        in the information phase, to a reading point (``_commit_field``). ``map``: to the MAP
+        hypothesis (``bayes``'s). ``expected``: the mean geodesic distance to ``plan_samples``
+        hypotheses drawn from the posterior (with replacement; without the map, among those
+        not on a learned wall), re-drawn every ``resample_epochs`` epochs and whenever a wall
+        is learned: a Monte Carlo estimate of the posterior's expected distance, so a diffuse
+        posterior is not chased mode by mode.
         """
         params = self.params
         if params.planner == "map":
