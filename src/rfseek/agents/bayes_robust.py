@@ -54,26 +54,30 @@ cell (with the map: shared by a process's navigators on the same plan).
   sample (NaN in ``samples_dbm``) says "below S" (``fold_censored``); an epoch with none
   received adds only that term, a partial one its received samples' reading as well.
 
-Planning (``planner = "info"``, an option since session 7; not the default, because the
-robustness study's near-room source takes it about twice as long as ``commit``): while the
-posterior is spread — no goal disc holds ``info_mass`` of it — the UAV flies to look, not to a
-guess: to the reading point (a lattice of ``info_spacing_m``) of most information per metre,
-I(q) / (D(q) + D0), I(q) the mutual information between a reading at q and the source's position
-under the posterior (each hypothesis predicting with its own P0 and most likely triple;
-``information``), a point read once flown within ``info_read_m`` (its shadowing is then known)
-and never chosen again. From a corridor crossing the level tells apart the hypotheses in line of
-sight down both corridors from those behind walls, which the readings along one aisle cannot.
-Once a disc holds ``info_mass``, the committed goal below flies (``commit``).
+Planning (``planner = "info"``, the default since session 9; an option since session 7): once
+the readings have moved the posterior off the flat prior (its entropy ``info_after_nats`` below
+the prior's; before that, on a posterior that is the same wherever the source is, the committed
+goal flies) and while it is spread — no goal disc holds ``info_mass`` of it — the UAV flies to
+look, not to a guess: to the reading point (a lattice of ``info_spacing_m``) of most
+information per metre, I(q) / (D(q) + D0), I(q) the mutual information between a reading at q
+and the source's position under the posterior (each hypothesis predicting with its own P0 and
+most likely triple; ``information``), a point read once flown within ``info_read_m`` (its
+shadowing is then known) and never chosen again, and only while the look pays more than
+committing (``info_worth``). From a corridor crossing the level tells apart the hypotheses in
+line of sight down both corridors from those behind walls, which the readings along one aisle
+cannot. Otherwise the committed goal below flies (``commit``). Chosen over ``commit`` on
+held-out source placements (``benchmarks/placements.py``; docs/model.md §4.9).
 
-Committed goal (``planner = "commit"``, the default): neither towards the MAP hypothesis, which
-under model mismatch is for most of the flight a wrong one near the UAV, nor down the
-posterior's expected distance, whose minimum lies *between* two modes (the UAV hovered there):
-it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the posterior mass
-within ``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 = ``travel_offset_m`` —,
-and keeps it until another scores ``switch_ratio`` times more (``goal_field``). The rest of the
-planner — feasible headings, revisit penalty, look-ahead — and ``map_known`` are ``bayes``'s.
-``planner = "expected"``: the mean geodesic distance to ``plan_samples`` posterior draws
-re-drawn every ``resample_epochs`` epochs (the previous design); ``"map"``: ``bayes``'s."""
+Committed goal (``planner = "commit"``, the default before session 9): neither towards the
+MAP hypothesis, which under model mismatch is for most of the flight a wrong one near the UAV,
+nor down the posterior's expected distance, whose minimum lies *between* two modes (the UAV
+hovered there): it commits to a goal, the hypothesis c maximising M(c) / (D(c) + D0) — M the
+posterior mass within ``goal_radius_m`` of c, D the geodesic distance from the UAV, D0 =
+``travel_offset_m`` —, and keeps it until another scores ``switch_ratio`` times more
+(``goal_field``). The rest of the planner — feasible headings, revisit penalty, look-ahead —
+and ``map_known`` are ``bayes``'s. ``planner = "expected"``: the mean geodesic distance to
+``plan_samples`` posterior draws re-drawn every ``resample_epochs`` epochs (the previous
+design); ``"map"``: ``bayes``'s."""
 
 from __future__ import annotations
 
@@ -146,6 +150,12 @@ def walls_to_points(
     return out
 
 
+def entropy_nats(p: npt.NDArray[np.float64]) -> float:
+    """Entropy −Σ p·log p [nats] of a normalised probability vector (0·log 0 = 0)."""
+    q = p[p > 0.0]
+    return float(-(q @ np.log(q)))
+
+
 def searched_radius_m(params: RobustBayesAgent, view: NavigatorView) -> float | None:
     """Distance [m] from a leg's segment within which a hypothesis is searched, or None.
 
@@ -188,9 +198,10 @@ class RobustBayesAgent:
             ``intercept_range_db`` [m] (*assumed*).
         revisit_block_m: a reading is weighted 1/(1 + k), k the earlier readings whose leg
             middle fell in the same square of this side [m] (*assumed*); 0: off.
-        planner: ``commit`` by default; ``info`` (while the posterior is spread, fly to the reading
-            point of most information per metre, then as ``commit``: ``info_mass``,
-            ``info_spacing_m``, ``info_read_m``), ``commit`` (fly to a committed goal: the most mass
+        planner: ``info`` by default (session 9; ``commit`` before): while the posterior is
+            spread, fly to the reading point of most information per metre, then as
+            ``commit``: ``info_mass``, ``info_spacing_m``, ``info_read_m``, ``info_worth``,
+            ``info_after_nats``; ``commit`` (fly to a committed goal: the most mass
             found per metre, ``goal_radius_m``, ``travel_offset_m``, ``switch_ratio``), ``expected``
             (descend the posterior's expected geodesic distance, estimated from ``plan_samples``
             draws re-drawn every ``resample_epochs`` epochs) or ``map`` (``bayes``'s).
@@ -204,6 +215,11 @@ class RobustBayesAgent:
             expected gain of disc mass per metre exceeds the committed goal's score, else the
             committed goal flies (session 8; ``_info_point``) [-] (*assumed*: 1, the two on one
             scale); 0: session 7's rule (look while no disc holds ``info_mass``).
+        info_after_nats: planner ``info``: Δ, the information phase opens only once the
+            readings have taken this much entropy off the prior, H(prior) − H(posterior) ≥ Δ
+            (session 9; before that, and on a flat posterior the same for every placement,
+            the committed goal flies) [nats] (*assumed*: 0.5, chosen over 1 on the tuning
+            placements of ``benchmarks/placements.py``); 0: from the first epoch (session 8).
         goal_radius_m: radius of the disc whose posterior mass scores a goal [m] (*assumed*:
             the success radius r_v).
         travel_offset_m: D0 of the score M / (D + D0) [m] (*assumed*, tuned on seed 1: 50 m;
@@ -231,11 +247,12 @@ class RobustBayesAgent:
     shadowing_corr_m: float = 6.0
     reference_m: float = 4.0
     revisit_block_m: float = 2.0
-    planner: str = "commit"
+    planner: str = "info"
     info_mass: float = 0.25
     info_spacing_m: float = 4.0
     info_read_m: float = 3.0
     info_worth: float = 1.0
+    info_after_nats: float = 0.5
     goal_radius_m: float = 5.0
     travel_offset_m: float = 50.0
     switch_ratio: float = 1.5
@@ -276,6 +293,7 @@ class RobustBayesAgent:
             raise ConfigError(f"info_mass must be a number in [0, 1], got {self.info_mass!r}")
         check_positive("info_spacing_m", self.info_spacing_m, "m")
         check_nonnegative("info_worth", self.info_worth)
+        check_nonnegative("info_after_nats", self.info_after_nats, "nats")
         check_nonnegative("info_read_m", self.info_read_m, "m")
         check_positive("travel_offset_m", self.travel_offset_m, "m")
         if not (math.isfinite(self.switch_ratio) and self.switch_ratio >= 1.0):
@@ -314,7 +332,7 @@ class RobustBayesAgent:
 
 class RobustBayesNavigator(BayesNavigator):
     """One episode of the robust localizer: the (n_LOS, n, L_w, P0)-marginal filter and its
-    committed-goal planner."""
+    planner (the information phase, then the committed goal)."""
 
     params: RobustBayesAgent  # type: ignore[assignment]
     s0: npt.NDArray[np.float64]  # type: ignore[assignment]  # (K, J): per hypothesis and triple
@@ -368,6 +386,7 @@ class RobustBayesNavigator(BayesNavigator):
         self._goal: int | None = None  # committed hypothesis (planner = "commit")
         self._info_goal: int | None = None  # reading point of the information phase
         self._info_read: npt.NDArray[np.bool_] | None = None  # (Q,) reading points read
+        self._info_open = params.info_after_nats == 0.0  # the information phase may start
         if params.planner == "info" and self.map_known:
             self._info_read = np.zeros(self._info_tables()[0].shape[0], dtype=np.bool_)
         self._goal_fields: dict[int, npt.NDArray[np.float64]] = {}
@@ -413,12 +432,13 @@ class RobustBayesNavigator(BayesNavigator):
     def goal_field(self, rng: np.random.Generator) -> npt.NDArray[np.float64]:
         """(ny·nx,) the field the planner descends [m].
 
-        ``commit`` (the default): the geodesic distance to the committed goal
-        (``_commit_field``). ``map``: to the MAP hypothesis (``bayes``'s). ``expected``: the
-        mean geodesic distance to ``plan_samples`` hypotheses drawn from the posterior (with
-        replacement; without the map, among those not on a learned wall), re-drawn every
-        ``resample_epochs`` epochs and whenever a wall is learned: a Monte Carlo estimate of
-        the posterior's expected distance, so a diffuse posterior is not chased mode by mode.
+        ``info`` (the default) and ``commit``: the geodesic distance to the committed goal or,
+        in the information phase, to a reading point (``_commit_field``). ``map``: to the MAP
+        hypothesis (``bayes``'s). ``expected``: the mean geodesic distance to ``plan_samples``
+        hypotheses drawn from the posterior (with replacement; without the map, among those
+        not on a learned wall), re-drawn every ``resample_epochs`` epochs and whenever a wall
+        is learned: a Monte Carlo estimate of the posterior's expected distance, so a diffuse
+        posterior is not chased mode by mode.
         """
         params = self.params
         if params.planner == "map":
@@ -461,7 +481,7 @@ class RobustBayesNavigator(BayesNavigator):
         graph = free_cell_graph(self.plan)
         here = self._distance_from(self._cell_at(self.x_m, self.y_m), graph)
         if params.planner == "info" and self.map_known and not found.max() >= params.info_mass:
-            point = self._info_point(p, here, found)
+            point = self._info_point(p, here, found) if self._opened(p) else None
             if point is not None:
                 self._goal = None
                 return self._distance_from(point, graph)
@@ -475,6 +495,16 @@ class RobustBayesNavigator(BayesNavigator):
             goal = best
         self._goal = goal
         return self._distance_from(int(self.grid.cell_index[goal]), graph)
+
+    def _opened(self, p: npt.NDArray[np.float64]) -> bool:
+        """Whether the information phase may run (``info_after_nats`` Δ; session 9): once the
+        posterior's entropy has fallen Δ below the prior's, and from then on."""
+        if not self._info_open:
+            prior = np.exp(self.grid.log_prior - self.grid.log_prior.max())
+            prior /= prior.sum()
+            drop = entropy_nats(prior) - entropy_nats(p)
+            self._info_open = bool(drop >= self.params.info_after_nats)
+        return self._info_open
 
     def _info_point(
         self, p: npt.NDArray[np.float64], here: npt.NDArray[np.float64],
