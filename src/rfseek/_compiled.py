@@ -4,6 +4,8 @@ numba counts references to every array argument of every compiled call (an atomi
 increment and decrement each). The epoch's kernels and the helpers they call are compiled
 with ``uncounted`` instead: such a kernel must neither allocate nor return an array (its
 caller would free it early or never); see ``rfseek.engine.kernel``'s docstring.
+``uncounted_inline`` also has LLVM inline the kernel into its compiled callers (the epoch's
+small helpers: one compiled episode loop without a call per helper and epoch).
 """
 
 from __future__ import annotations
@@ -21,9 +23,25 @@ from numba.extending import intrinsic
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def _uncounted(func: F, inline: bool) -> F:
+    # forceinline is always set explicitly: numba lets a callee compiled for a caller inherit
+    # the caller's flag when the callee sets none (the first compile of a signature wins).
+    options: dict[str, Any] = {"cache": True, "nogil": True, "_nrt": False, "forceinline": inline}
+    return cast(F, nb.njit(**options)(func))
+
+
 def uncounted(func: F) -> F:
     """``numba.njit(cache=True, nogil=True)`` without reference counting (``_nrt=False``)."""
-    return cast(F, nb.njit(cache=True, nogil=True, _nrt=False)(func))  # type: ignore[call-overload]
+    return _uncounted(func, False)
+
+
+def uncounted_inline(func: F) -> F:
+    """``uncounted``, and marked ``alwaysinline`` for LLVM (numba's ``forceinline``): LLVM
+    inlines it into each compiled caller when it links the caller's module. Unlike numba's
+    ``inline="always"`` (which re-types the callee's IR inside every caller, a fourfold
+    first-call compile once) this costs LLVM little; it saves the call, the passing of large
+    argument records (``EpisodeParams``: ~50 machine words) and the status check after it."""
+    return _uncounted(func, True)
 
 
 @intrinsic

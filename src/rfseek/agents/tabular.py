@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import uncounted
+from rfseek._compiled import uncounted, uncounted_inline
 from rfseek.draws import draw_index
 from rfseek.errors import ConfigError, check_choice, check_finite
 
@@ -112,7 +112,7 @@ class TabularAgent:
         return np.asarray(self.state_edges_dbm, dtype=np.float64)
 
 
-@uncounted
+@uncounted_inline
 def rss_state(p_dbm: float, edges: npt.NDArray[np.float64]) -> int:
     """0-based Table 1 state of an averaged RSS [dBm]: 0 iff P̄ > edges[0]; boundaries go up."""
     if p_dbm > edges[0]:
@@ -124,7 +124,7 @@ def rss_state(p_dbm: float, edges: npt.NDArray[np.float64]) -> int:
     return s
 
 
-@uncounted
+@uncounted_inline
 def greedy_action(q_row: npt.NDArray[np.float64], rng: np.random.Generator) -> int:
     """argmax of one Q-table row, ties broken uniformly at random."""
     best = q_row[0]
@@ -144,7 +144,7 @@ def greedy_action(q_row: npt.NDArray[np.float64], rng: np.random.Generator) -> i
     return 0  # unreachable
 
 
-@uncounted
+@uncounted_inline
 def epsilon_greedy(q_row: npt.NDArray[np.float64], epsilon: float, rng: np.random.Generator) -> int:
     """ε-greedy: a uniform heading with probability ε, else the greedy one."""
     if rng.random() < epsilon:
@@ -152,7 +152,7 @@ def epsilon_greedy(q_row: npt.NDArray[np.float64], epsilon: float, rng: np.rando
     return greedy_action(q_row, rng)
 
 
-@uncounted
+@uncounted_inline
 def q_update(
     q: npt.NDArray[np.float64],
     s: int,

@@ -29,7 +29,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import uncounted
+from rfseek._compiled import uncounted, uncounted_inline
 from rfseek.agents.tabular import KIND_Q, epsilon_greedy, q_update, rss_state
 from rfseek.draws import draw_index
 from rfseek.radio.sensing import Sensor, rotor_scratch, sense_window
@@ -150,7 +150,7 @@ def episode_scratch(table: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return rotor_scratch(table.shape[1], N_HEADINGS)
 
 
-@uncounted
+@uncounted_inline
 def resolve_heading(
     p: EpisodeParams, x: float, y: float, chosen: int, rng: np.random.Generator
 ) -> tuple[int, float, int]:
@@ -194,7 +194,7 @@ def resolve_heading(
     return chosen, max(0.0, min(length, reach - p.stop_margin_m)), redraws
 
 
-@uncounted
+@uncounted_inline
 def epoch(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -231,7 +231,7 @@ def epoch(
     return x + flown * ux, y + flown * uy, a, flown, redraws, mean, min_d2
 
 
-@uncounted
+@uncounted_inline
 def closest_sample_d2(
     p: EpisodeParams, x: float, y: float, ux: float, uy: float, flown: float
 ) -> float:
@@ -261,7 +261,7 @@ def closest_sample_d2(
     return best
 
 
-@uncounted
+@uncounted_inline
 def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     """Termination (success): s = 1 (paper) or a sample within r_v of the source."""
     if p.success_rule == SUCCESS_STATE:
@@ -269,7 +269,7 @@ def reached_source(p: EpisodeParams, state: int, min_d2: float) -> bool:
     return min_d2 <= p.success_radius_m * p.success_radius_m
 
 
-@uncounted
+@uncounted_inline
 def step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -300,7 +300,7 @@ def step(
     return x1, y1, a, flown, redraws, mean, t1, s, mean - mean_dbm, terminated, truncated
 
 
-@uncounted
+@uncounted_inline
 def first_step(
     p: EpisodeParams,
     table: npt.NDArray[np.float64],
@@ -331,7 +331,7 @@ def first_step(
     return chosen, x1, y1, a, flown, redraws, mean, t1, s, terminated, truncated
 
 
-@uncounted
+@uncounted_inline
 def _log_epoch(
     log: npt.NDArray[np.float64],
     k: int,

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import likely, uncounted
+from rfseek._compiled import likely, uncounted, uncounted_inline
 
 from .fading import (
     FUSED,
@@ -94,7 +94,7 @@ def rotor_scratch(n_waves: int, n_headings: int) -> npt.NDArray[np.float64]:
     return scratch
 
 
-@uncounted
+@uncounted_inline
 def _window_rotors(
     table: npt.NDArray[np.float64],
     scratch: npt.NDArray[np.float64],
@@ -258,7 +258,7 @@ def iid_power(
     return sr * sr + si * si
 
 
-@uncounted
+@uncounted_inline
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -595,7 +595,7 @@ def _sense_leg_site(
     return acc, x, y, n
 
 
-@uncounted
+@uncounted_inline
 def sense_window(
     sensor: Sensor,
     table: npt.NDArray[np.float64],

@@ -26,7 +26,7 @@ import math
 import numba
 import numpy as np
 
-from rfseek._compiled import uncounted
+from rfseek._compiled import uncounted, uncounted_inline
 
 __all__ = [
     "HEADING_UX",
@@ -47,7 +47,7 @@ HEADING_UX = np.array([1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG, 0.0, _DIAG])
 HEADING_UY = np.array([0.0, _DIAG, 1.0, _DIAG, 0.0, -_DIAG, -1.0, -_DIAG])
 
 
-@uncounted
+@uncounted_inline
 def segment_blocked(
     walls: np.ndarray, cell_m: float, x0: float, y0: float, x1: float, y1: float
 ) -> bool:
