@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import uncounted, uncounted_inline
+from rfseek._compiled import uncounted_inline
 from rfseek.draws import draw_index
 from rfseek.errors import ConfigError, check_choice, check_finite
 
