@@ -187,3 +187,61 @@ def test_anchor_phasors_match_numpy_at_any_range(scale_m: float) -> None:
         step_rotors(field.table, ex, ey, re, im)
         np.testing.assert_allclose(re, np.cos(kx * ex + ky * ey), rtol=0, atol=1e-15)
         np.testing.assert_allclose(im, np.sin(kx * ex + ky * ey), rtol=0, atol=1e-15)
+
+
+def _sincos_integer_quadrant(theta: float) -> tuple[float, float]:
+    """The fast sin/cos as it was written before its quadrant became a float (rfseek ≤ 7bc3684):
+    the reference of ``test_sincos_quadrant_as_a_float_is_the_integer_form_bit_for_bit``."""
+    from rfseek.radio import fading as f
+
+    n = math.floor(theta * f._TWO_OVER_PI + 0.5)
+    r = (theta - n * f._PIO2_HI) - n * f._PIO2_LO
+    z = r * r
+    s = r + r * z * (f._S1 + z * (f._S2 + z * (f._S3 + z * (f._S4 + z * (f._S5 + z * f._S6)))))
+    c = (
+        1.0
+        - 0.5 * z
+        + z * z * (f._C1 + z * (f._C2 + z * (f._C3 + z * (f._C4 + z * (f._C5 + z * f._C6)))))
+    )
+    q = int(n) & 3
+    odd = q & 1
+    sin_q = c if odd else s
+    cos_q = s if odd else c
+    return sin_q * (1.0 - 2.0 * ((q >> 1) & 1)), cos_q * (1.0 - 2.0 * (((q + 1) >> 1) & 1))
+
+
+def test_sincos_quadrant_as_a_float_is_the_integer_form_bit_for_bit() -> None:
+    """``_sincos`` (compiled: the vectorised loop of ``anchor_phasors``) keeps n and n mod 4 as
+    floats: the same bits as the integer form, in every quadrant, for negative phases, at the
+    quadrant edges and near the fast path's limit."""
+    import numba as nb
+
+    from rfseek.radio.fading import FAST_SINCOS_LIMIT, _sincos
+
+    @nb.njit(cache=False)
+    def compiled(thetas: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        out = np.empty((thetas.shape[0], 2))
+        for i in range(thetas.shape[0]):
+            out[i, 0], out[i, 1] = _sincos(thetas[i])
+        return out
+
+    rng = np.random.default_rng(11)
+    edges = np.arange(-40, 41) * (math.pi / 4)  # quadrant edges (k·π/2) and their midpoints
+    thetas = np.concatenate([
+        rng.uniform(-10.0, 10.0, 20_000),
+        rng.uniform(-FAST_SINCOS_LIMIT, FAST_SINCOS_LIMIT, 20_000),
+        edges, np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf),
+        [0.0, -0.0, 1e-300, -1e-300, FAST_SINCOS_LIMIT, -FAST_SINCOS_LIMIT],
+    ])  # fmt: skip
+    expected = np.array([_sincos_integer_quadrant(float(t)) for t in thetas])
+    got = compiled(thetas)
+    np.testing.assert_array_equal(got.view(np.int64), expected.view(np.int64))
+    # ... and the vectorised loop of the engine's anchoring, wave by wave
+    field = Fading().draw(rng)
+    amp, kx, ky, ph = field.table
+    re, im = np.empty(amp.shape[0]), np.empty(amp.shape[0])
+    for ex, ey in rng.uniform(-200.0, 200.0, size=(200, 2)):
+        anchor_phasors(field.table, ex, ey, re, im)
+        ref = np.array([_sincos_integer_quadrant(float(t)) for t in (kx * ex + ky * ey) + ph])
+        np.testing.assert_array_equal((amp * ref[:, 1]).view(np.int64), re.view(np.int64))
+        np.testing.assert_array_equal((amp * ref[:, 0]).view(np.int64), im.view(np.int64))

@@ -240,17 +240,25 @@ FAST_SINCOS_LIMIT = 5.0e5  # [rad] below 2^19·π/2, where the two-part reductio
 
 @nb.njit(inline="always")
 def _sincos(theta: float) -> tuple[float, float]:
-    """(sin θ, cos θ) for |θ| ≤ FAST_SINCOS_LIMIT."""
-    n = math.floor(theta * _TWO_OVER_PI + 0.5)
+    """(sin θ, cos θ) for |θ| ≤ FAST_SINCOS_LIMIT.
+
+    The quadrant n and q = n mod 4 stay floating-point numbers (integers, exact far beyond
+    the limit): converting them to integers and back took scalar instructions per lane of
+    the vectorised loop on AVX2 (no packed float64 ↔ int64 conversion before AVX-512). The
+    same values as the integer form: n·(π/2) exactly as before, q = n − 4·⌊n/4⌋ = n & 3,
+    the signs −1 where (q >> 1) & 1 (sin) and ((q + 1) >> 1) & 1 (cos)."""
+    n = np.floor(theta * _TWO_OVER_PI + 0.5)
     r = (theta - n * _PIO2_HI) - n * _PIO2_LO
     z = r * r
     s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     c = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
-    q = int(n) & 3
-    odd = q & 1
+    q = n - 4.0 * np.floor(n * 0.25)
+    odd = (q == 1.0) | (q == 3.0)
     sin_q = c if odd else s
     cos_q = s if odd else c
-    return sin_q * (1.0 - 2.0 * ((q >> 1) & 1)), cos_q * (1.0 - 2.0 * (((q + 1) >> 1) & 1))
+    sin_sign = -1.0 if q >= 2.0 else 1.0
+    cos_sign = -1.0 if (q == 1.0) | (q == 2.0) else 1.0
+    return sin_q * sin_sign, cos_q * cos_sign
 
 
 @uncounted
