@@ -13,13 +13,11 @@ import pytest
 from rfseek.radio import Channel, Fading, PathLoss, fading
 from rfseek.radio.fading import (
     FUSED,
-    FUSED_HALF_STEPS,
     FUSED_LOS_WAVES,
     FUSED_STEPS,
     FUSED_WAVES,
     anchor_phasors,
     rotate32_power,
-    rotate32_powers4_stored,
     rotate32_powers8,
     rotate32_powers8_stored,
     rotate33_powers,
@@ -356,24 +354,18 @@ def test_rician_leg_on_the_empty_site_matches_the_site_free_loop(n: int) -> None
 
 
 def _powers_with_schedule(passes: bool, s: npt.NDArray[np.float64], steps: int):  # type: ignore[no-untyped-def]
-    """(rotate32_powers8's powers, rotate32_powers8_stored's, rotate32_powers4_stored's) over
-    ``steps`` (a multiple of 8), compiled afresh with ``FUSED_PASSES`` = ``passes`` (the
-    intrinsics read it at compile time)."""
+    """(rotate32_powers8's powers, rotate32_powers8_stored's) over ``steps`` (a multiple of 8),
+    compiled afresh with ``FUSED_PASSES`` = ``passes`` (the intrinsics read it at compile time)."""
 
     def run(s: npt.NDArray[np.float64], steps: int) -> npt.NDArray[np.float64]:
-        out = np.empty((3, steps))
+        out = np.empty((2, steps))
         t = s.copy()
-        u = s.copy()
         for i in range(0, steps, FUSED_STEPS):
             powers = rotate32_powers8(s[0], s[1], s[2], s[3])
             stored = rotate32_powers8_stored(t[0], t[1], t[2], t[3])
             for k in range(FUSED_STEPS):
                 out[0, i + k] = powers[k]
                 out[1, i + k] = stored[k]
-        for i in range(0, steps, FUSED_HALF_STEPS):
-            halves = rotate32_powers4_stored(u[0], u[1], u[2], u[3])
-            for k in range(FUSED_HALF_STEPS):
-                out[2, i + k] = halves[k]
         return out
 
     saved = fading.FUSED_PASSES
@@ -387,8 +379,7 @@ def _powers_with_schedule(passes: bool, s: npt.NDArray[np.float64], steps: int):
 @pytest.mark.parametrize("seed", range(4))
 def test_both_schedules_of_the_block_give_the_same_bits(seed: int) -> None:
     """Step by step (AVX-512 hosts) and in two passes of 16 waves (AVX2 hosts): the same |h|²,
-    bit for bit, as rotate_and_power, whichever this host uses (``FUSED_PASSES``); blocks of
-    eight steps and of four."""
+    bit for bit, as rotate_and_power, whichever this host uses (``FUSED_PASSES``)."""
     a = _scratch(20 + seed, 0.013 * (1 + seed))
     if seed == 3:  # arbitrary values too: deep fades and big phasors
         a = np.random.default_rng(seed).normal(size=(4, FUSED_WAVES))
@@ -398,7 +389,6 @@ def test_both_schedules_of_the_block_give_the_same_bits(seed: int) -> None:
         got = _powers_with_schedule(passes, a.copy(), 96)
         np.testing.assert_array_equal(got[0].view(np.int64), expected.view(np.int64))
         np.testing.assert_array_equal(got[1].view(np.int64), expected.view(np.int64))
-        np.testing.assert_array_equal(got[2].view(np.int64), expected.view(np.int64))
 
 
 def test_the_schedule_follows_the_vector_registers(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -418,14 +408,14 @@ def test_the_schedule_follows_the_vector_registers(monkeypatch: pytest.MonkeyPat
 @pytest.mark.parametrize(
     ("model", "scale", "n"),
     [
-        ("3gpp-36.814", 1.0, 100),  # the paper's: 12 blocks of eight, one of four
+        ("3gpp-36.814", 1.0, 100),  # the paper's: 12 blocks of eight, four samples alone
         ("3gpp-36.814", 1.0, 1003),  # Π d² folded into its log many times
         ("max-3gpp-fs", 1.0, 1003),  # two lines: the leg crosses from one to the other
-        ("max-3gpp-fs", 1.0, 1004),  # ... and the block of four on the second line
+        ("max-3gpp-fs", 1.0, 1004),  # two lines, four samples after the last block
         ("3gpp-36.814", 1e16, 203),  # |h|² > FACTOR_MAX: the factor's own log
-        ("3gpp-36.814", 1e16, 205),  # ... in a block of four too, then one sample alone
+        ("3gpp-36.814", 1e16, 205),  # ... in the samples after the last block too
         ("3gpp-36.814", 1e-20, 203),  # |h|² floored at 1e-30: Π |h|² folded every few samples
-        ("3gpp-36.814", 1e-20, 12),  # one block of each
+        ("3gpp-36.814", 1e-20, 12),  # one block, then four samples alone
         ("log-distance", 1.0, 96),
         ("log-distance", 1.0, 7),  # too short for a block: the general loop alone
     ],

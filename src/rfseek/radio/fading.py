@@ -480,7 +480,6 @@ def phasor_power(re: npt.NDArray[np.float64], im: npt.NDArray[np.float64]) -> fl
 FUSED_WAVES = 32  # the table width the fused kernels are written for: N = 32, no LOS wave
 FUSED_LOS_WAVES = FUSED_WAVES + 1  # ... and with the Rician LOS wave (rotate33_*)
 FUSED_STEPS = 8  # samples per call of rotate32_powers8
-FUSED_HALF_STEPS = FUSED_STEPS // 2  # ... and of rotate32_powers4_stored (a window's n mod 8)
 # Pure Python (NUMBA_DISABLE_JIT=1) has no intrinsics: the sensor then takes the general loop.
 FUSED = not getattr(nb_config, "DISABLE_JIT", 0)
 
@@ -500,14 +499,12 @@ def _phasor_rows(*arrays: nb_types.Type) -> bool:
 
 
 def _emit_wave_sums(context, builder, signature, args, steps, tail):
-    """LLVM IR of ``steps`` (1, 4 or 8) rotations of FUSED_WAVES + ``tail`` (0 or 1) phasors.
+    """LLVM IR of ``steps`` (1 or 8) rotations of FUSED_WAVES + ``tail`` (0 or 1) phasors.
 
     Returns each step's (Σ re, Σ im, tail re, tail im): the sums in the header's order (the
     32 waves in eight lanes and the tree, then the tail wave added) and the rotated tail wave
-    (None without one). The first four arguments are the phasor rows. Four steps (no tail
-    wave only) take their lane sums one by one, in the tree of a single step."""
-    assert steps in (1, _LANES // 2, _LANES) and tail in (0, 1)
-    assert steps != _LANES // 2 or not tail
+    (None without one). The first four arguments are the phasor rows."""
+    assert steps in (1, _LANES) and tail in (0, 1)
     f64 = llvm_ir.DoubleType()
     vec = llvm_ir.VectorType(f64, _LANES)
     i32, i64 = llvm_ir.IntType(32), llvm_ir.IntType(64)
@@ -536,9 +533,7 @@ def _emit_wave_sums(context, builder, signature, args, steps, tail):
     def lane_sums(sums):
         """Each vector's lane sum in the tree order of the header, eight vectors at a time
         side by side (each level pairs two vectors' halves in one add); one sum alone for
-        a single step, and each of four steps alone (the same tree per sum)."""
-        if len(sums) == _LANES // 2:
-            return [lane_sums([v])[0] for v in sums]
+        a single step."""
         if len(sums) == 1:
             v = sums[0]
             half = builder.fadd(take(v, v, [0, 1, 2, 3]), take(v, v, [4, 5, 6, 7]))
@@ -569,7 +564,7 @@ def _emit_wave_sums(context, builder, signature, args, steps, tail):
         )
         return [builder.extract_element(total, llvm_ir.Constant(i32, k)) for k in range(_LANES)]
 
-    if FUSED_PASSES and not tail and steps > 1:
+    if FUSED_PASSES and not tail and steps == _LANES:
         return _emit_wave_passes(builder, blocks, fma_vec, lane_sums, steps)
     sums_re, sums_im, last = [], [], []
     for _ in range(steps):
@@ -690,7 +685,7 @@ def _emit_power(builder, sr, si):
 
 
 def _emit_rotations(context, builder, signature, args, steps):
-    """LLVM IR of ``steps`` (1, 4 or 8) rotations of 32 phasors; returns each step's |h|²."""
+    """LLVM IR of ``steps`` (1 or 8) rotations of 32 phasors; returns each step's |h|²."""
     sums = _emit_wave_sums(context, builder, signature, args, steps, 0)
     return [_emit_power(builder, sr, si) for sr, si, _, _ in sums]
 
@@ -738,25 +733,6 @@ def _rotate32_powers8(typingctx, re, im, rot_re, rot_im):
     return sig, codegen
 
 
-def _stored_powers(steps):
-    """The codegen of ``steps`` rotations of 32 waves whose |h|² go to a stack buffer of the
-    caller (``rotate32_powers8_stored``)."""
-
-    def codegen(context, builder, signature, args):
-        powers = _emit_rotations(context, builder, signature, args, steps)
-        f64 = llvm_ir.DoubleType()
-        i64 = llvm_ir.IntType(64)
-        buffer = cgutils.alloca_once(builder, llvm_ir.ArrayType(f64, steps))
-        for k, power in enumerate(powers):
-            slot = builder.gep(buffer, [llvm_ir.Constant(i64, 0), llvm_ir.Constant(i64, k)])
-            builder.store(power, slot)
-        barrier = llvm_ir.FunctionType(llvm_ir.VoidType(), [buffer.type])
-        builder.asm(barrier, "", "r,~{memory}", [buffer], True)
-        return builder.bitcast(buffer, f64.as_pointer())
-
-    return codegen
-
-
 @intrinsic
 def _rotate32_powers8_stored(typingctx, re, im, rot_re, rot_im):
     """``rotate32_powers8``, the eight |h|² stored to a stack buffer of the caller: returns a
@@ -766,17 +742,20 @@ def _rotate32_powers8_stored(typingctx, re, im, rot_re, rot_im):
     if not _phasor_rows(re, im, rot_re, rot_im):
         return None
     sig = nb_types.CPointer(nb_types.float64)(re, im, rot_re, rot_im)
-    return sig, _stored_powers(FUSED_STEPS)
 
+    def codegen(context, builder, signature, args):
+        powers = _emit_rotations(context, builder, signature, args, FUSED_STEPS)
+        f64 = llvm_ir.DoubleType()
+        i64 = llvm_ir.IntType(64)
+        buffer = cgutils.alloca_once(builder, llvm_ir.ArrayType(f64, FUSED_STEPS))
+        for k, power in enumerate(powers):
+            slot = builder.gep(buffer, [llvm_ir.Constant(i64, 0), llvm_ir.Constant(i64, k)])
+            builder.store(power, slot)
+        barrier = llvm_ir.FunctionType(llvm_ir.VoidType(), [buffer.type])
+        builder.asm(barrier, "", "r,~{memory}", [buffer], True)
+        return builder.bitcast(buffer, f64.as_pointer())
 
-@intrinsic
-def _rotate32_powers4_stored(typingctx, re, im, rot_re, rot_im):
-    """``rotate32_powers8_stored`` for four steps (p[0] … p[3]): a paper window's last
-    n mod 8 = 4 samples (n = 100) in one block, bit for bit four ``rotate32_power`` steps."""
-    if not _phasor_rows(re, im, rot_re, rot_im):
-        return None
-    sig = nb_types.CPointer(nb_types.float64)(re, im, rot_re, rot_im)
-    return sig, _stored_powers(FUSED_HALF_STEPS)
+    return sig, codegen
 
 
 @intrinsic
@@ -838,9 +817,6 @@ rotate32_powers8 = cast(
 )
 rotate32_powers8_stored = cast(
     "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], _Phasors]", _rotate32_powers8_stored
-)
-rotate32_powers4_stored = cast(
-    "Callable[[_Phasors, _Phasors, _Phasors, _Phasors], _Phasors]", _rotate32_powers4_stored
 )
 stack_buffer8 = cast("Callable[[], _Phasors]", _stack_buffer8)
 rotate33_powers = cast(

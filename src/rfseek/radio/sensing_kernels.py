@@ -20,7 +20,6 @@ from rfseek._compiled import likely, uncounted, uncounted_inline
 
 from .fading import (
     FUSED,
-    FUSED_HALF_STEPS,
     FUSED_LOS_WAVES,
     FUSED_STEPS,
     FUSED_WAVES,
@@ -28,7 +27,6 @@ from .fading import (
     fma,
     phasor_power,
     rotate32_power,
-    rotate32_powers4_stored,
     rotate32_powers8,
     rotate32_powers8_stored,
     rotate33_powers,
@@ -193,53 +191,6 @@ def _leg_sums(
     return n1, prod1, log1, lin1, n2, prod2, log2, lin2, prod_p, log_p
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
-def _fused_block(
-    powers: npt.NDArray[np.float64],
-    steps: int,
-    d2s: npt.NDArray[np.float64],
-    x: float,
-    y: float,
-    dx: float,
-    dy: float,
-    source_x: float,
-    source_y: float,
-    d2_min: float,
-    d2_cross: float,
-    second_above: bool,
-    sums: tuple[int, float, float, int, float, float, float, float],
-) -> tuple[float, float, tuple[int, float, float, int, float, float, float, float]]:
-    """One block of ``_fused_log_sums``: the ``steps`` powers ``powers[0:steps]`` (of
-    ``rotate32_powers*_stored``) and their steps folded into ``sums`` = (n1, Π1 d², its
-    log10, n2, Π2 d², its log10, Π |h|², its log10); returns (x, y, sums)."""
-    n1, prod1, log1, n2, prod2, log2, prod_p, log_p = sums
-    first_line = True
-    for k in range(steps):
-        x += dx
-        y += dy
-        ddx = x - source_x
-        ddy = y - source_y
-        d2 = max(ddx * ddx + ddy * ddy, d2_min)
-        d2s[k] = d2
-        first_line &= not (d2 > d2_cross if second_above else d2 < d2_cross)
-    for k in range(steps):
-        prod_p, log_p = _fold_in(prod_p, log_p, max(powers[k], POWER_FLOOR))
-    if likely(first_line):
-        n1 += steps
-        for k in range(steps):
-            prod1, log1 = _fold_in(prod1, log1, d2s[k])
-    else:
-        for k in range(steps):
-            d2 = d2s[k]
-            if d2 > d2_cross if second_above else d2 < d2_cross:
-                n2 += 1
-                prod2, log2 = _fold_in(prod2, log2, d2)
-            else:
-                n1 += 1
-                prod1, log1 = _fold_in(prod1, log1, d2)
-    return x, y, (n1, prod1, log1, n2, prod2, log2, prod_p, log_p)
-
-
 @uncounted
 def _fused_log_sums(
     re: npt.NDArray[np.float64],
@@ -257,26 +208,21 @@ def _fused_log_sums(
     d2_cross: float,
     second_above: bool,
 ) -> tuple[float, float, int, float, float, int, float, float, float, float]:
-    """``sense_leg``'s first ``n_fused`` (a multiple of FUSED_HALF_STEPS) samples of the
-    paper's table in the mean-of-dB mode, none stored, in a loop of its own: every sum gets
-    the very operations, in the same order, of ``sense_leg``'s general loop (the step, d²,
-    then ``_leg_sums``), so the result is bit for bit the same.
+    """``sense_leg``'s first ``n_fused`` (a multiple of FUSED_STEPS) samples of the paper's
+    table in the mean-of-dB mode, none stored, in a loop of its own: every sum gets the very
+    operations, in the same order, of ``sense_leg``'s general loop (the step, d², then
+    ``_leg_sums``), so the result is bit for bit the same.
 
-    Per block of eight samples (``rotate32_powers8_stored``), and one block of four at the
-    end where ``n_fused`` mod 8 = 4 (``rotate32_powers4_stored``: the paper window's
-    n = 100 = 12·8 + 4): first the steps and d² (stored to a stack buffer), then Π |h|² over
-    the block's powers, then Π d² over its d² (on the first line when all are, the usual
-    case; else sample by sample; ``_fused_block``). The three chains are independent, so
-    taking them one after the other changes no bit; each loop carries one product and its
-    log, which LLVM then keeps in registers (the general loop, with its store, linear and
-    line branches around the logs' calls, kept them in memory). The loop of eights is
-    ``_fused_block`` written out: through the helper it measured ≈ 2 % slower per window
-    (AMD Zen 3, 2026-12-22), the block of four does not run often enough to matter.
+    Per block of eight samples (``rotate32_powers8_stored``): first the eight steps and d²
+    (stored to a stack buffer), then Π |h|² over the eight powers, then Π d² over the eight
+    d² (on the first line when all are, the usual case; else sample by sample). The three
+    chains are independent, so taking them one after the other changes no bit; each loop
+    carries one product and its log, which LLVM then keeps in registers (the general loop,
+    with its store, linear and line branches around the logs' calls, kept them in memory).
     Returns (x, y, n1, Π1 d², its log10, n2, Π2 d², its log10, Π |h|², its log10)."""
     n1, prod1, log1, n2, prod2, log2, prod_p, log_p = 0, 1.0, 0.0, 0, 1.0, 0.0, 1.0, 0.0
     d2s = stack_buffer8()
-    n_eights = n_fused - n_fused % FUSED_STEPS
-    for _ in range(0, n_eights, FUSED_STEPS):
+    for _ in range(0, n_fused, FUSED_STEPS):
         powers = rotate32_powers8_stored(re, im, rot_re, rot_im)
         first_line = True
         for k in range(FUSED_STEPS):
@@ -302,14 +248,6 @@ def _fused_log_sums(
                 else:
                     n1 += 1
                     prod1, log1 = _fold_in(prod1, log1, d2)
-    sums = (n1, prod1, log1, n2, prod2, log2, prod_p, log_p)
-    if n_fused > n_eights:
-        powers = rotate32_powers4_stored(re, im, rot_re, rot_im)
-        x, y, sums = _fused_block(
-            powers, FUSED_HALF_STEPS, d2s, x, y, dx, dy, source_x, source_y, d2_min, d2_cross,
-            second_above, sums,
-        )  # fmt: skip
-    n1, prod1, log1, n2, prod2, log2, prod_p, log_p = sums
     return x, y, n1, prod1, log1, n2, prod2, log2, prod_p, log_p
 
 
@@ -394,13 +332,12 @@ def sense_leg(
     n_fused = n - n % FUSED_STEPS if fused else 0
     i_first = 0
     if n_fused > 0 and not store and not linear:  # the engine's case: a loop of its own
-        n_own = n - n % FUSED_HALF_STEPS  # with a last block of four samples
         x, y, n1, prod1, log1, n2, prod2, log2, prod_p, log_p = _fused_log_sums(
-            re, im, rot_re, rot_im, source_x, source_y, x, y, dx, dy, n_own, d2_min,
+            re, im, rot_re, rot_im, source_x, source_y, x, y, dx, dy, n_fused, d2_min,
             d2_cross, second_above,
         )  # fmt: skip
         sums = (n1, prod1, log1, 0.0, n2, prod2, log2, 0.0, prod_p, log_p)
-        i_first = n_fused = n_own
+        i_first = n_fused
     for i0 in range(i_first, n_fused, FUSED_STEPS):
         powers = rotate32_powers8(re, im, rot_re, rot_im)
         for k in range(FUSED_STEPS):
