@@ -408,12 +408,16 @@ def test_the_schedule_follows_the_vector_registers(monkeypatch: pytest.MonkeyPat
 @pytest.mark.parametrize(
     ("model", "scale", "n"),
     [
-        ("3gpp-36.814", 1.0, 100),  # the paper's
+        ("3gpp-36.814", 1.0, 100),  # the paper's: 12 blocks of eight, four samples alone
         ("3gpp-36.814", 1.0, 1003),  # Π d² folded into its log many times
         ("max-3gpp-fs", 1.0, 1003),  # two lines: the leg crosses from one to the other
+        ("max-3gpp-fs", 1.0, 1004),  # two lines, four samples after the last block
         ("3gpp-36.814", 1e16, 203),  # |h|² > FACTOR_MAX: the factor's own log
+        ("3gpp-36.814", 1e16, 205),  # ... in the samples after the last block too
         ("3gpp-36.814", 1e-20, 203),  # |h|² floored at 1e-30: Π |h|² folded every few samples
+        ("3gpp-36.814", 1e-20, 12),  # one block, then four samples alone
         ("log-distance", 1.0, 96),
+        ("log-distance", 1.0, 7),  # too short for a block: the general loop alone
     ],
 )
 def test_the_engines_sample_loop_is_the_general_loop(model: str, scale: float, n: int) -> None:

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from rfseek._compiled import likely, uncounted
+from rfseek._compiled import likely, uncounted, uncounted_inline
 
 from .fading import (
     FUSED,
@@ -94,7 +94,7 @@ def rotor_scratch(n_waves: int, n_headings: int) -> npt.NDArray[np.float64]:
     return scratch
 
 
-@uncounted
+@uncounted_inline
 def _window_rotors(
     table: npt.NDArray[np.float64],
     scratch: npt.NDArray[np.float64],
@@ -118,8 +118,20 @@ def _window_rotors(
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _fold_in(prod: float, log10_sum: float, factor: float) -> tuple[float, float]:
-    """Multiply ``factor`` into a running product; fold the product into a log10 sum."""
-    if likely(FACTOR_MIN <= factor <= FACTOR_MAX):
+    """Multiply ``factor`` into a running product; fold the product into a log10 sum.
+
+    The usual case (the factor and the new product in range) is one test of the four
+    comparisons together (``&``: no branch per comparison); any other case takes the
+    branches below, the same operations."""
+    product = prod * factor
+    if likely(
+        (factor >= FACTOR_MIN)
+        & (factor <= FACTOR_MAX)
+        & (product >= PRODUCT_MIN)
+        & (product <= PRODUCT_MAX)
+    ):
+        return product, log10_sum
+    if FACTOR_MIN <= factor <= FACTOR_MAX:
         prod *= factor
         if not likely(PRODUCT_MIN <= prod <= PRODUCT_MAX):
             log10_sum += math.log10(prod)
@@ -258,7 +270,7 @@ def iid_power(
     return sr * sr + si * si
 
 
-@uncounted
+@uncounted_inline
 def sense_leg(
     lines: npt.NDArray[np.float64],
     p_tx_dbm: float,
@@ -595,7 +607,7 @@ def _sense_leg_site(
     return acc, x, y, n
 
 
-@uncounted
+@uncounted_inline
 def sense_window(
     sensor: Sensor,
     table: npt.NDArray[np.float64],
